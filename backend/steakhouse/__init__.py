@@ -1,0 +1,1 @@
+"""Steakhouse: FOV-aware human-robot collaboration study platform."""
