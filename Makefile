@@ -1,0 +1,34 @@
+# Two entry points for a fresh machine (Python 3.11+ only): `make serve` and `make test`.
+# Each creates .venv and installs the pinned package on first use; a stamp file keeps later runs fast.
+PY ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+BIN := $(VENV)/bin
+
+.PHONY: serve simulate test lint bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+serve: $(STAMP)
+	$(BIN)/steakhouse serve $(ARGS)
+
+simulate: $(STAMP)
+	$(BIN)/steakhouse simulate --layout all --planner fov_aware --runs 3 $(ARGS)
+
+test: $(STAMP)
+	$(BIN)/ruff check backend tests bench
+	$(BIN)/python -m pytest $(ARGS)
+
+lint: $(STAMP)
+	$(BIN)/ruff check backend tests bench
+
+bench: $(STAMP)
+	$(BIN)/python bench/engine.py
+	$(BIN)/python bench/planner.py
+
+clean:
+	rm -rf $(VENV) data test-artifacts
