@@ -1,0 +1,306 @@
+"""Layouts: loading, validation and the static facts of a kitchen.
+
+A layout is a TOML file (see layouts/ and DESIGN.md) or an Overcooked-AI `.layout` dict literal.
+Validation collects every problem with file, row and column, so a researcher fixes a file in one
+pass instead of one error at a time.
+"""
+
+from __future__ import annotations
+
+import ast
+import tomllib
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from steakhouse.domain import tiles
+
+Pos = tuple[int, int]  # (x, y): x = column, y = row, y grows downward
+
+DEFAULTS: dict[str, int] = {"orders": 4, "cook_time": 10, "chop_time": 2, "wash_time": 2, "horizon": 400}
+_ALLOWED_KEYS = frozenset({"name", "family", "description", "grid", "sim_set", *DEFAULTS})
+_REQUIRED_STATIONS = (
+    tiles.ONION_DISPENSER,
+    tiles.MEAT_DISPENSER,
+    tiles.PLATE_DISPENSER,
+    tiles.SINK,
+    tiles.BOARD,
+    tiles.GRILL,
+    tiles.SERVING,
+)
+NEIGHBOURS: tuple[Pos, ...] = ((0, -1), (0, 1), (-1, 0), (1, 0))
+
+
+@dataclass(frozen=True)
+class LayoutProblem:
+    file: str
+    message: str
+    row: int | None = None  # 1-based, counted within the grid
+    col: int | None = None  # 1-based
+
+    def __str__(self) -> str:
+        where = self.file
+        if self.row is not None:
+            where += f":row {self.row}"
+            if self.col is not None:
+                where += f":col {self.col}"
+        return f"{where}: {self.message}"
+
+
+class LayoutError(ValueError):
+    def __init__(self, problems: list[LayoutProblem]) -> None:
+        self.problems = problems
+        super().__init__("\n".join(str(p) for p in problems))
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The static kitchen: grid, station positions and the task parameters."""
+
+    name: str
+    family: str
+    grid: tuple[str, ...]  # starts replaced by floor
+    human_start: Pos
+    robot_start: Pos
+    orders: int = 4
+    cook_time: int = 10
+    chop_time: int = 2
+    wash_time: int = 2
+    horizon: int = 400
+    sim_set: bool = False
+    description: str = ""
+    stations: dict[str, tuple[Pos, ...]] = field(default_factory=dict, compare=False, hash=False)
+
+    @property
+    def width(self) -> int:
+        return len(self.grid[0])
+
+    @property
+    def height(self) -> int:
+        return len(self.grid)
+
+    def tile(self, pos: Pos) -> str:
+        x, y = pos
+        if 0 <= y < self.height and 0 <= x < self.width:
+            return self.grid[y][x]
+        return tiles.COUNTER
+
+    def walkable(self, pos: Pos) -> bool:
+        return self.tile(pos) == tiles.FLOOR
+
+    def positions(self, char: str) -> tuple[Pos, ...]:
+        return self.stations.get(char, ())
+
+    @property
+    def counters(self) -> tuple[Pos, ...]:
+        return self.stations.get(tiles.COUNTER, ())
+
+    @property
+    def floor(self) -> tuple[Pos, ...]:
+        return self.stations.get(tiles.FLOOR, ())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Public, JSON-ready description (the grid keeps the starts, as in the file)."""
+        rows = [list(r) for r in self.grid]
+        for pos, ch in ((self.human_start, tiles.HUMAN_START), (self.robot_start, tiles.ROBOT_START)):
+            rows[pos[1]][pos[0]] = ch
+        return {
+            "name": self.name,
+            "family": self.family,
+            "description": self.description,
+            "width": self.width,
+            "height": self.height,
+            "grid": ["".join(r) for r in rows],
+            "orders": self.orders,
+            "cook_time": self.cook_time,
+            "chop_time": self.chop_time,
+            "wash_time": self.wash_time,
+            "horizon": self.horizon,
+            "sim_set": self.sim_set,
+        }
+
+
+def _reachable(grid: list[str], start: Pos) -> set[Pos]:
+    """Floor tiles reachable from start (moving only across floor)."""
+    h, w = len(grid), len(grid[0])
+    seen = {start}
+    queue = deque([start])
+    while queue:
+        x, y = queue.popleft()
+        for dx, dy in NEIGHBOURS:
+            nx, ny = x + dx, y + dy
+            if 0 <= ny < h and 0 <= nx < w and (nx, ny) not in seen and grid[ny][nx] in tiles.WALKABLE:
+                seen.add((nx, ny))
+                queue.append((nx, ny))
+    return seen
+
+
+def parse_layout(data: dict[str, Any], source: str = "<layout>") -> Layout:
+    """Validate a layout mapping (from TOML or a .layout dict) and build a Layout."""
+    problems: list[LayoutProblem] = []
+
+    def fail(message: str, row: int | None = None, col: int | None = None) -> None:
+        problems.append(LayoutProblem(source, message, row, col))
+
+    for key in sorted(set(data) - _ALLOWED_KEYS):
+        fail(f"unknown key {key!r} (allowed: {', '.join(sorted(_ALLOWED_KEYS))})")
+    name = data.get("name") or Path(source).stem
+    if not isinstance(name, str):
+        fail("'name' must be a string")
+        name = Path(source).stem
+    params: dict[str, int] = {}
+    for key, default in DEFAULTS.items():
+        value = data.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            fail(f"'{key}' must be a positive integer, got {value!r}")
+            value = default
+        params[key] = value
+    raw = data.get("grid")
+    if not isinstance(raw, str) or not raw.strip():
+        fail("'grid' must be a non-empty multi-line string")
+        raise LayoutError(problems)
+    # Trailing spaces in the original maps are padding, not floor: a kitchen is closed by counters.
+    rows = [r.rstrip() for r in raw.strip("\n").split("\n")]
+    rows = [r.strip() if _indented_dict_row(r) else r for r in rows]
+    while rows and not rows[-1]:
+        rows.pop()
+    width = len(rows[0]) if rows else 0
+    for y, row in enumerate(rows, start=1):
+        if len(row) != width:
+            fail(f"ragged row: {len(row)} characters, the first row has {width}", y)
+        for x, ch in enumerate(row, start=1):
+            if ch not in tiles.KNOWN_CHARS:
+                fail(f"unknown character {ch!r}", y, x)
+    starts: dict[str, list[Pos]] = {tiles.HUMAN_START: [], tiles.ROBOT_START: []}
+    for y, row in enumerate(rows):
+        for x, ch in enumerate(row):
+            if ch in starts:
+                starts[ch].append((x, y))
+    for ch, who in ((tiles.HUMAN_START, "human"), (tiles.ROBOT_START, "robot")):
+        found = starts[ch]
+        if not found:
+            fail(f"missing {who} start '{ch}'")
+        for pos in found[1:]:
+            fail(f"duplicate {who} start '{ch}'", pos[1] + 1, pos[0] + 1)
+    present = {ch for row in rows for ch in row}
+    for ch in _REQUIRED_STATIONS:
+        if ch not in present:
+            fail(f"missing station: {tiles.STATION_NAMES[ch]} ('{ch}')")
+    if problems:
+        raise LayoutError(problems)
+
+    grid = [r.replace(tiles.HUMAN_START, tiles.FLOOR).replace(tiles.ROBOT_START, tiles.FLOOR) for r in rows]
+    # Outer border must be closed: an agent on an edge floor tile could walk off the map.
+    h = len(grid)
+    for y, row in enumerate(grid):
+        for x, ch in enumerate(row):
+            if ch == tiles.FLOOR and (x in (0, width - 1) or y in (0, h - 1)):
+                fail("floor on the border: the kitchen must be closed by counters or stations", y + 1, x + 1)
+    human, robot = starts[tiles.HUMAN_START][0], starts[tiles.ROBOT_START][0]
+    reach = {"human": _reachable(grid, human), "robot": _reachable(grid, robot)}
+    for y, row in enumerate(grid):
+        for x, ch in enumerate(row):
+            if ch not in tiles.STATIONS:
+                continue
+            adjacent = {(x + dx, y + dy) for dx, dy in NEIGHBOURS}
+            if not any(adjacent & r for r in reach.values()):
+                fail(f"{tiles.STATION_NAMES[ch]} ('{ch}') cannot be reached by any agent", y + 1, x + 1)
+    if problems:
+        raise LayoutError(problems)
+
+    stations: dict[str, list[Pos]] = {}
+    for y, row in enumerate(grid):
+        for x, ch in enumerate(row):
+            stations.setdefault(ch, []).append((x, y))
+    family = data.get("family", "custom")
+    return Layout(
+        name=name,
+        family=str(family),
+        grid=tuple(grid),
+        human_start=human,
+        robot_start=robot,
+        sim_set=bool(data.get("sim_set", False)),
+        description=str(data.get("description", "")),
+        stations={ch: tuple(ps) for ch, ps in stations.items()},
+        **params,
+    )
+
+
+def _indented_dict_row(row: str) -> bool:
+    # Overcooked-AI .layout grids indent continuation rows with spaces; rows never start with floor.
+    return row.startswith(" ") and row.strip() != ""
+
+
+def load_layout(path: str | Path) -> Layout:
+    """Load a layout TOML file, or an Overcooked-AI `.layout` dict literal (parsed safely)."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise LayoutError([LayoutProblem(source, f"cannot read file: {exc.strerror or exc}")]) from exc
+    if path.suffix == ".layout":
+        return parse_overcooked_layout(text, source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise LayoutError([LayoutProblem(source, f"invalid TOML: {exc}")]) from exc
+    return parse_layout(data, source)
+
+
+def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
+    """Import an Overcooked-AI `.layout` file: a Python dict literal, never executed."""
+    try:
+        data = ast.literal_eval(text)
+    except (ValueError, SyntaxError) as exc:
+        raise LayoutError([LayoutProblem(source, f"not a Python dict literal: {exc}")]) from exc
+    if not isinstance(data, dict):
+        raise LayoutError([LayoutProblem(source, "a .layout file must hold a dict literal")])
+    orders = data.get("start_order_list")
+    n_orders = len([o for o in str(orders).split(",") if o.strip()]) if orders else DEFAULTS["orders"]
+    converted = {
+        "name": Path(source).stem,
+        "family": "imported",
+        "grid": data.get("grid"),
+        "orders": n_orders,
+    }
+    for key in ("cook_time", "chop_time", "wash_time"):
+        if key in data:
+            converted[key] = data[key]
+    return parse_layout(converted, source)
+
+
+def default_layouts_dir() -> Path:
+    """The repository's layouts/ folder (the package is installed in editable mode from it)."""
+    import os
+
+    env = os.environ.get("STEAKHOUSE_LAYOUTS_DIR")
+    return Path(env) if env else Path(__file__).resolve().parents[3] / "layouts"
+
+
+def available_layouts(directory: Path | None = None) -> dict[str, Layout]:
+    """Every valid layout in the folder, by name (invalid files raise: a study must not start)."""
+    directory = directory or default_layouts_dir()
+    found: dict[str, Layout] = {}
+    for path in sorted(directory.glob("*.toml")):
+        layout = load_layout(path)
+        if layout.name in found:
+            raise LayoutError([LayoutProblem(str(path), f"duplicate layout name {layout.name!r}")])
+        found[layout.name] = layout
+    return found
+
+
+def resolve_layout(name_or_path: str, directory: Path | None = None) -> Layout:
+    """A layout by name from layouts/, or from a file path."""
+    path = Path(name_or_path)
+    if path.suffix in (".toml", ".layout") and path.exists():
+        return load_layout(path)
+    layouts = available_layouts(directory)
+    if name_or_path not in layouts:
+        raise KeyError(f"unknown layout {name_or_path!r}; known: {', '.join(sorted(layouts))}")
+    return layouts[name_or_path]
+
+
+def sim_set(directory: Path | None = None) -> list[Layout]:
+    return [lay for lay in available_layouts(directory).values() if lay.sim_set]

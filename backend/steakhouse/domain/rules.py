@@ -1,0 +1,156 @@
+"""The transition: `step(layout, state, actions) -> (state, events)`, pure and deterministic.
+
+Description: two agents (human 0, robot 1) act at once; each takes up/down/left/right/stay/interact.
+Moving toward a tile that is not floor only turns the agent to face it. Interact acts on the faced
+tile (counter: drop / pick up / swap; dispenser: take; sink, grill, board, serving: see below).
+
+Collisions (deterministic): the two moves are proposed together. If both would end on the same tile,
+or would swap tiles, neither moves (both still turn). Moving onto the tile the other agent leaves in
+the same tick is allowed. Interactions are applied human first, then robot, so when both act on one
+station in a tick the human's interaction happens first and the robot acts on its result.
+
+Episode end: when `state.done` (all orders delivered). The horizon lives outside (sim / server).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from steakhouse.domain import tiles
+from steakhouse.domain.layout import Layout, Pos
+from steakhouse.domain.state import DIRECTIONS, HUMAN, ROBOT, Action, AgentState, WorldState
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something that happened in a step. kind is one of:
+    pickup, drop, swap, dispense, load (put into a station), rinse, wash_done, chop, chop_done,
+    plate_steak, garnish, deliver, steak_ready, bump (interact that did nothing)."""
+
+    kind: str
+    agent: int | None  # None for things that happen by themselves (steak_ready)
+    obj: str | None = None
+    pos: Pos | None = None
+
+
+def _index(layout: Layout, char: str, pos: Pos) -> int:
+    return layout.positions(char).index(pos)
+
+
+def _set(values: tuple[int | None, ...], i: int, value: int | None) -> tuple[int | None, ...]:
+    return (*values[:i], value, *values[i + 1 :])
+
+
+def _move(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[AgentState, AgentState]:
+    agents = list(state.agents)
+    proposed: list[Pos] = []
+    for i, action in enumerate(actions):
+        agent = agents[i]
+        if action in DIRECTIONS:
+            d = DIRECTIONS[action]
+            target = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+            agents[i] = AgentState(agent.pos, d, agent.holding)
+            proposed.append(target if layout.walkable(target) else agent.pos)
+        else:
+            proposed.append(agent.pos)
+    h0, r0 = state.human.pos, state.robot.pos
+    if proposed[0] == r0 and proposed[1] == h0:  # swap
+        proposed = [h0, r0]
+    # Same destination: whoever moved is held back; repeat since a revert can cause a new clash.
+    while proposed[0] == proposed[1]:
+        if proposed[0] != h0:
+            proposed[0] = h0
+        if proposed[1] != r0:
+            proposed[1] = r0
+    return (
+        AgentState(proposed[0], agents[0].facing, agents[0].holding),
+        AgentState(proposed[1], agents[1].facing, agents[1].holding),
+    )
+
+
+def _interact(layout: Layout, state: WorldState, who: int, events: list[Event]) -> WorldState:
+    agent = state.agents[who]
+    target = agent.faced
+    ch = layout.tile(target)
+    held = agent.holding
+
+    def hold(obj: str | None) -> WorldState:
+        return state.with_agent(who, AgentState(agent.pos, agent.facing, obj))
+
+    if ch == tiles.COUNTER:
+        on = state.counter_at(target)
+        rest = tuple(c for c in state.counters if c[0] != target)
+        if held is not None and on is None:
+            events.append(Event("drop", who, held, target))
+            return replace(hold(None), counters=tuple(sorted((*rest, (target, held)))))
+        if held is None and on is not None:
+            events.append(Event("pickup", who, on, target))
+            return replace(hold(on), counters=rest)
+        if held is not None and on is not None:
+            events.append(Event("swap", who, held, target))
+            return replace(hold(on), counters=tuple(sorted((*rest, (target, held)))))
+    elif ch in tiles.DISPENSED:
+        if held is None:
+            obj = tiles.DISPENSED[ch]
+            events.append(Event("dispense", who, obj, target))
+            return hold(obj)
+    elif ch == tiles.SINK:
+        i = _index(layout, ch, target)
+        rinses = state.sinks[i]
+        if held == tiles.DIRTY_PLATE and rinses is None:
+            events.append(Event("load", who, held, target))
+            return replace(hold(None), sinks=_set(state.sinks, i, 0))
+        if held is None and rinses is not None and rinses < layout.wash_time:
+            rinses += 1
+            events.append(Event("wash_done" if rinses >= layout.wash_time else "rinse", who, None, target))
+            return replace(state, sinks=_set(state.sinks, i, rinses))
+        if held is None and rinses is not None:
+            events.append(Event("pickup", who, tiles.CLEAN_PLATE, target))
+            return replace(hold(tiles.CLEAN_PLATE), sinks=_set(state.sinks, i, None))
+    elif ch == tiles.GRILL:
+        i = _index(layout, ch, target)
+        cooked = state.grills[i]
+        if held == tiles.MEAT and cooked is None:
+            events.append(Event("load", who, held, target))
+            return replace(hold(None), grills=_set(state.grills, i, 0))
+        if held == tiles.CLEAN_PLATE and cooked is not None and cooked >= layout.cook_time:
+            events.append(Event("plate_steak", who, tiles.STEAK_PLATE, target))
+            return replace(hold(tiles.STEAK_PLATE), grills=_set(state.grills, i, None))
+    elif ch == tiles.BOARD:
+        i = _index(layout, ch, target)
+        chops = state.boards[i]
+        if held == tiles.ONION and chops is None:
+            events.append(Event("load", who, held, target))
+            return replace(hold(None), boards=_set(state.boards, i, 0))
+        if held is None and chops is not None and chops < layout.chop_time:
+            chops += 1
+            events.append(Event("chop_done" if chops >= layout.chop_time else "chop", who, None, target))
+            return replace(state, boards=_set(state.boards, i, chops))
+        if held == tiles.STEAK_PLATE and chops is not None and chops >= layout.chop_time:
+            events.append(Event("garnish", who, tiles.DISH, target))
+            return replace(hold(tiles.DISH), boards=_set(state.boards, i, None))
+    elif ch == tiles.SERVING and held == tiles.DISH and state.orders_left > 0:
+        events.append(Event("deliver", who, tiles.DISH, target))
+        return replace(hold(None), delivered=state.delivered + 1)
+    events.append(Event("bump", who, held, target))
+    return state
+
+
+def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[WorldState, tuple[Event, ...]]:
+    """Advance one timestep. `actions` = (human action, robot action)."""
+    events: list[Event] = []
+    state = replace(state, agents=_move(layout, state, actions))
+    for who in (HUMAN, ROBOT):
+        if actions[who] == Action.INTERACT:
+            state = _interact(layout, state, who, events)
+    # The grill cooks by itself, one tick per timestep.
+    grills = list(state.grills)
+    for i, cooked in enumerate(grills):
+        if cooked is not None and cooked < layout.cook_time:
+            grills[i] = cooked + 1
+            if grills[i] == layout.cook_time:
+                events.append(Event("steak_ready", None, tiles.MEAT, layout.positions(tiles.GRILL)[i]))
+    return replace(state, grills=tuple(grills), tick=state.tick + 1), tuple(events)
+
+
+__all__ = ["HUMAN", "ROBOT", "Event", "step"]

@@ -1,0 +1,149 @@
+"""World state: frozen, hashable, JSON-serialisable.
+
+Station contents are tuples indexed like the layout's station positions (layout.positions(ch)),
+so a state is a handful of small tuples and hashing it is cheap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from enum import IntEnum
+from typing import Any
+
+from steakhouse.domain import tiles
+from steakhouse.domain.layout import Layout, Pos
+
+HUMAN, ROBOT = 0, 1  # agent indices, everywhere
+
+
+class Action(IntEnum):
+    UP = 0
+    DOWN = 1
+    LEFT = 2
+    RIGHT = 3
+    STAY = 4
+    INTERACT = 5
+
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+    @classmethod
+    def parse(cls, name: str) -> Action:
+        try:
+            return cls[name.upper()]
+        except KeyError:
+            raise ValueError(f"unknown action {name!r}; one of {', '.join(a.label for a in cls)}") from None
+
+
+ACTIONS: tuple[Action, ...] = tuple(Action)
+DIRECTIONS: dict[Action, Pos] = {
+    Action.UP: (0, -1),
+    Action.DOWN: (0, 1),
+    Action.LEFT: (-1, 0),
+    Action.RIGHT: (1, 0),
+}
+FACINGS: tuple[Pos, ...] = ((0, -1), (0, 1), (-1, 0), (1, 0))  # index = direction action value
+FACING_INDEX: dict[Pos, int] = {f: i for i, f in enumerate(FACINGS)}
+START_FACING: Pos = (0, -1)
+
+
+@dataclass(frozen=True, slots=True)
+class AgentState:
+    pos: Pos
+    facing: Pos
+    holding: str | None = None
+
+    @property
+    def faced(self) -> Pos:
+        return (self.pos[0] + self.facing[0], self.pos[1] + self.facing[1])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"pos": list(self.pos), "facing": list(self.facing), "holding": self.holding}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> AgentState:
+        return cls(tuple(d["pos"]), tuple(d["facing"]), d.get("holding"))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True, slots=True)
+class WorldState:
+    """Everything that changes during an episode.
+
+    grills[i]: None (empty) or ticks cooked so far (ready at layout.cook_time).
+    boards[i]: None (empty) or chops so far (garnish at layout.chop_time).
+    sinks[i]: None (empty) or rinses so far (clean plate at layout.wash_time).
+    counters: sorted (pos, object) pairs for counters that carry something.
+    """
+
+    tick: int
+    agents: tuple[AgentState, AgentState]  # (human, robot)
+    grills: tuple[int | None, ...]
+    boards: tuple[int | None, ...]
+    sinks: tuple[int | None, ...]
+    counters: tuple[tuple[Pos, str], ...] = ()
+    delivered: int = 0
+    orders: int = 4
+
+    @property
+    def human(self) -> AgentState:
+        return self.agents[HUMAN]
+
+    @property
+    def robot(self) -> AgentState:
+        return self.agents[ROBOT]
+
+    @property
+    def orders_left(self) -> int:
+        return self.orders - self.delivered
+
+    @property
+    def done(self) -> bool:
+        return self.delivered >= self.orders
+
+    def counter_at(self, pos: Pos) -> str | None:
+        for p, obj in self.counters:
+            if p == pos:
+                return obj
+        return None
+
+    def with_agent(self, index: int, agent: AgentState) -> WorldState:
+        agents = (agent, self.agents[1]) if index == HUMAN else (self.agents[0], agent)
+        return replace(self, agents=agents)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "tick": self.tick,
+            "agents": [a.to_dict() for a in self.agents],
+            "grills": list(self.grills),
+            "boards": list(self.boards),
+            "sinks": list(self.sinks),
+            "counters": [[list(p), o] for p, o in self.counters],
+            "delivered": self.delivered,
+            "orders": self.orders,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> WorldState:
+        return cls(
+            tick=int(d["tick"]),
+            agents=(AgentState.from_dict(d["agents"][0]), AgentState.from_dict(d["agents"][1])),
+            grills=tuple(d["grills"]),
+            boards=tuple(d["boards"]),
+            sinks=tuple(d["sinks"]),
+            counters=tuple((tuple(p), o) for p, o in d["counters"]),  # type: ignore[misc]
+            delivered=int(d["delivered"]),
+            orders=int(d["orders"]),
+        )
+
+
+def initial_state(layout: Layout) -> WorldState:
+    """The start of an episode: empty stations, empty hands, both agents facing up."""
+    return WorldState(
+        tick=0,
+        agents=(AgentState(layout.human_start, START_FACING), AgentState(layout.robot_start, START_FACING)),
+        grills=(None,) * len(layout.positions(tiles.GRILL)),
+        boards=(None,) * len(layout.positions(tiles.BOARD)),
+        sinks=(None,) * len(layout.positions(tiles.SINK)),
+        orders=layout.orders,
+    )

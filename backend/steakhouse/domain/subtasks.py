@@ -1,0 +1,159 @@
+"""Subtasks (contract names in DESIGN.md): what an agent means to do next, and how it does it.
+
+A subtask names a station kind and what the agent must hold to start it. Carrying one out means
+walking the shortest path to that station (paths.py) and interacting; chopping and washing repeat
+the interaction until the station is done. The participant picks subtasks in the browser, the
+simulated human picks them by its greedy rules, and the planners reason over them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from steakhouse.domain import tiles
+from steakhouse.domain.layout import Layout, Pos
+from steakhouse.domain.paths import PathTables
+from steakhouse.domain.rules import Event
+from steakhouse.domain.state import Action, AgentState, WorldState
+
+
+@dataclass(frozen=True)
+class SubtaskSpec:
+    name: str
+    station: str  # grid character of the target (COUNTER for place_on_counter)
+    needs: str | None  # object the agent must hold to start it; None = empty hands; "*" = anything
+    gives: str | None  # what the agent holds when it is done ("" = unchanged)
+
+
+SPECS: dict[str, SubtaskSpec] = {
+    s.name: s
+    for s in (
+        SubtaskSpec("pickup_meat", tiles.MEAT_DISPENSER, None, tiles.MEAT),
+        SubtaskSpec("pickup_onion", tiles.ONION_DISPENSER, None, tiles.ONION),
+        SubtaskSpec("pickup_plate", tiles.PLATE_DISPENSER, None, tiles.DIRTY_PLATE),
+        SubtaskSpec("chop_onion", tiles.BOARD, None, ""),
+        SubtaskSpec("wash_plate", tiles.SINK, None, ""),
+        SubtaskSpec("pickup_clean_plate", tiles.SINK, None, tiles.CLEAN_PLATE),
+        SubtaskSpec("place_meat", tiles.GRILL, tiles.MEAT, None),
+        SubtaskSpec("place_onion", tiles.BOARD, tiles.ONION, None),
+        SubtaskSpec("place_plate", tiles.SINK, tiles.DIRTY_PLATE, None),
+        SubtaskSpec("pickup_steak", tiles.GRILL, tiles.CLEAN_PLATE, tiles.STEAK_PLATE),
+        SubtaskSpec("pickup_garnish", tiles.BOARD, tiles.STEAK_PLATE, tiles.DISH),
+        SubtaskSpec("deliver_dish", tiles.SERVING, tiles.DISH, None),
+        SubtaskSpec("place_on_counter", tiles.COUNTER, "*", None),
+    )
+}
+SUBTASK_NAMES: tuple[str, ...] = tuple(SPECS)
+
+
+class Progress(StrEnum):
+    ACTIVE = "active"
+    DONE = "done"
+    FAILED = "failed"  # interacted at the station and nothing happened (e.g. grill occupied)
+
+
+# The object a holding agent naturally takes where, i.e. the one "carry" subtask per held object.
+CARRY: dict[str, str] = {
+    tiles.MEAT: "place_meat",
+    tiles.ONION: "place_onion",
+    tiles.DIRTY_PLATE: "place_plate",
+    tiles.CLEAN_PLATE: "pickup_steak",
+    tiles.STEAK_PLATE: "pickup_garnish",
+    tiles.DISH: "deliver_dish",
+}
+EMPTY_HANDED: tuple[str, ...] = tuple(n for n, s in SPECS.items() if s.needs is None)
+
+
+def available(holding: str | None) -> list[str]:
+    """Subtasks an agent holding `holding` may pick (what the participant's buttons offer)."""
+    if holding is None:
+        return list(EMPTY_HANDED)
+    return [CARRY[holding], "place_on_counter"] if holding in CARRY else ["place_on_counter"]
+
+
+def can_start(name: str, holding: str | None) -> bool:
+    spec = SPECS[name]
+    return (spec.needs == "*" and holding is not None) or spec.needs == holding
+
+
+def target(
+    layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str
+) -> Pos | None:
+    """The station tile this agent heads to for the subtask (the nearest of its kind).
+
+    For place_on_counter, the nearest empty counter in the world; None if nothing fits.
+    """
+    spec = SPECS[name]
+    if spec.station == tiles.COUNTER:
+        occupied = {p for p, _ in state.counters}
+        candidates = tuple(p for p in layout.counters if p not in occupied and p in paths.index)
+    else:
+        candidates = layout.positions(spec.station)
+    return paths.nearest(agent, candidates)
+
+
+def next_action(
+    layout: Layout,
+    paths: PathTables,
+    state: WorldState,
+    who: int,
+    name: str,
+    rng: np.random.Generator,
+) -> Action:
+    """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks)."""
+    agent = state.agents[who]
+    goal = target(layout, paths, state, agent, name)
+    if goal is None:
+        return Action.STAY
+    other = state.agents[1 - who].pos
+    options = paths.best_actions(agent, goal, blocked=other)
+    here = paths.distance(agent, goal)
+    if options != [Action.INTERACT]:
+        # When the other agent blocks every shortest move, step aside now and then so that two
+        # agents meeting in a corridor do not wait for each other forever.
+        best_after = _after(paths, agent, goal, options[0], other, layout)
+        if best_after >= here and rng.random() < 0.5:
+            return Action.STAY
+    return options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
+
+
+def _after(paths: PathTables, agent: AgentState, goal: Pos, action: Action, other: Pos, layout: Layout) -> int:
+    from steakhouse.domain.state import DIRECTIONS
+
+    d = DIRECTIONS.get(action)
+    if d is None:
+        return paths.distance(agent, goal)
+    nxt = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+    pos = nxt if layout.walkable(nxt) and nxt != other else agent.pos
+    return paths.distance(AgentState(pos, d, agent.holding), goal)
+
+
+def progress(
+    layout: Layout,
+    before: WorldState,
+    after: WorldState,
+    who: int,
+    name: str,
+    action: Action,
+    events: tuple[Event, ...],
+) -> Progress:
+    """Whether the subtask is still going, finished, or failed after one step."""
+    spec = SPECS[name]
+    mine = [e for e in events if e.agent == who]
+    if action != Action.INTERACT or not mine:
+        return Progress.ACTIVE
+    kind = mine[0].kind
+    if kind == "bump":
+        faced = after.agents[who].faced
+        return Progress.FAILED if layout.tile(faced) == spec.station else Progress.ACTIVE
+    if name == "chop_onion":
+        return Progress.DONE if kind == "chop_done" else Progress.ACTIVE if kind == "chop" else Progress.FAILED
+    if name == "wash_plate":
+        return Progress.DONE if kind == "wash_done" else Progress.ACTIVE if kind == "rinse" else Progress.FAILED
+    held = after.agents[who].holding
+    if spec.gives == held and before.agents[who].holding != held:
+        return Progress.DONE
+    return Progress.FAILED
