@@ -1,0 +1,86 @@
+"""Checks a study config against the engine: its layouts exist and its planners resolve.
+
+`StudyConfig` validation alone knows nothing of `layouts/` or the planner registry; this module
+joins them, for `steakhouse study check` and for the server's startup.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from steakhouse.study.config import StudyConfig, load_study
+from steakhouse.study.errors import StudyError
+from steakhouse.study.planners import PlannerResolution, resolve_planner
+
+
+@dataclass(frozen=True, slots=True)
+class CheckedStudy:
+    config: StudyConfig
+    source: str
+    planners: dict[str, PlannerResolution] = field(default_factory=dict)
+
+    @property
+    def warnings(self) -> list[str]:
+        return [f"{self.source}: {res.warning}" for res in self.planners.values() if res.warning]
+
+
+def check_study(
+    config: StudyConfig,
+    *,
+    source: str,
+    layout_names: Collection[str],
+    planner_names: Iterable[str],
+) -> CheckedStudy:
+    """Raises StudyError listing every layout or planner the engine lacks."""
+    available = tuple(planner_names)
+    problems: list[str] = []
+    wanted_layouts = [(f"factors.layout[{i}]", name) for i, name in enumerate(config.factors.layout)]
+    wanted_planners = [(f"factors.planner[{i}]", name) for i, name in enumerate(config.factors.planner)]
+    if config.practice:
+        wanted_layouts.append(("practice.layout", config.practice.layout))
+        wanted_planners.append(("practice.planner", config.practice.planner))
+    for loc, name in wanted_layouts:
+        if name not in layout_names:
+            known = ", ".join(sorted(layout_names)) or "none"
+            problems.append(f"{source}: {loc}: unknown layout {name!r} (layouts: {known})")
+    resolved: dict[str, PlannerResolution] = {}
+    for loc, name in wanted_planners:
+        try:
+            resolved[name] = resolve_planner(name, available)
+        except ValueError as exc:
+            problems.append(f"{source}: {loc}: {exc}")
+    if problems:
+        raise StudyError(problems)
+    return CheckedStudy(config=config, source=source, planners=resolved)
+
+
+def load_checked(path: Path, *, layout_names: Collection[str], planner_names: Iterable[str]) -> CheckedStudy:
+    config = load_study(path)
+    return check_study(config, source=str(path), layout_names=layout_names, planner_names=planner_names)
+
+
+def load_study_dir(
+    directory: Path, *, layout_names: Collection[str], planner_names: Iterable[str]
+) -> list[CheckedStudy]:
+    """Every `*.toml` in `directory`, checked; one StudyError with all files' problems."""
+    names = tuple(planner_names)
+    studies: list[CheckedStudy] = []
+    problems: list[str] = []
+    seen: dict[str, str] = {}
+    for path in sorted(directory.glob("*.toml")):
+        try:
+            checked = load_checked(path, layout_names=layout_names, planner_names=names)
+        except StudyError as exc:
+            problems.extend(exc.problems)
+            continue
+        slug = checked.config.slug
+        if slug in seen:
+            problems.append(f"{path}: slug: {slug!r} is already used by {seen[slug]}")
+            continue
+        seen[slug] = str(path)
+        studies.append(checked)
+    if problems:
+        raise StudyError(problems)
+    return studies

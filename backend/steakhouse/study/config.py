@@ -1,0 +1,212 @@
+"""The study config: a TOML file in `studies/`, validated by pydantic.
+
+Unknown keys are errors (a misspelt `kb_dealy` must not silently fall back to a default). Errors
+name the file and the dotted field, e.g. ``studies/x.toml: factors.layout: ...``.
+
+Shape (see `studies/paper_2x2.toml` for a full example)::
+
+    slug, title, consent, instructions          # texts shown to the participant
+    counterbalance = "latin_square"              # or "permutations"
+    trials_per_condition, tick_hz, fov_degrees, kb_delay, horizon, time_limit_s,
+    disconnect_grace_s, session_timeout_minutes
+    [practice]       layout, planner, horizon, time_limit_s, questionnaire
+    [factors]        planner = [...], layout = [...]   # the within-subject factors
+    [planners.NAME]  scalar parameters of that planner level
+    [questionnaire]  preset ("likert" | "nasa_tlx" | "likert+nasa_tlx" | "none"), items = [...]
+    [completion]     code, redirect_url
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass
+from itertools import product
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import (
+    AnyHttpUrl,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from steakhouse.study.errors import StudyError
+from steakhouse.study.questionnaires import PRESETS, QuestionnaireItem
+
+Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]{0,63}$")]
+Scalar = bool | int | float | str
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Practice(_Strict):
+    """The practice trial played before the measured ones (never analysed as a condition)."""
+
+    layout: Name
+    planner: Name = "greedy"
+    horizon: int | None = Field(default=None, ge=1, le=100_000)
+    time_limit_s: float | None = Field(default=None, gt=0)
+    questionnaire: bool = False
+
+
+class Factors(_Strict):
+    """The two within-subject factors; every participant plays every planner x layout cell."""
+
+    planner: tuple[Name, ...] = Field(min_length=1)
+    layout: tuple[Name, ...] = Field(min_length=1)
+
+    @field_validator("planner", "layout")
+    @classmethod
+    def _unique(cls, levels: tuple[str, ...]) -> tuple[str, ...]:
+        dupes = sorted({lv for lv in levels if levels.count(lv) > 1})
+        if dupes:
+            raise ValueError(f"levels must be unique, repeated: {', '.join(dupes)}")
+        return levels
+
+
+class Questionnaire(_Strict):
+    """After-trial items: a ready-made preset followed by the study's own items."""
+
+    preset: Literal["likert", "nasa_tlx", "likert+nasa_tlx", "none"] = "likert"
+    items: tuple[QuestionnaireItem, ...] = ()
+
+    @property
+    def all_items(self) -> tuple[QuestionnaireItem, ...]:
+        return PRESETS[self.preset] + self.items
+
+    @model_validator(mode="after")
+    def _ids_unique(self) -> Questionnaire:
+        ids = [item.id for item in self.all_items]
+        dupes = sorted({i for i in ids if ids.count(i) > 1})
+        if dupes:
+            raise ValueError(f"item ids must be unique (also against the preset): {', '.join(dupes)}")
+        return self
+
+
+class Completion(_Strict):
+    """What a finished participant gets: the recruitment platform's code and where to go."""
+
+    code: str = Field(pattern=r"^[A-Za-z0-9_-]{4,64}$")
+    redirect_url: AnyHttpUrl | None = None
+
+
+class StudyConfig(_Strict):
+    slug: Name
+    title: str = Field(min_length=1, max_length=200)
+    consent: str = Field(min_length=1)
+    instructions: str = Field(min_length=1)
+    counterbalance: Literal["latin_square", "permutations"] = "latin_square"
+    trials_per_condition: int = Field(default=1, ge=1, le=20)
+    tick_hz: float = Field(default=4.0, gt=0, le=60)
+    fov_degrees: float = Field(default=120.0, gt=0, le=360)
+    kb_delay: int = Field(default=3, ge=0, le=100)
+    # None: each layout's own horizon (from its TOML file).
+    horizon: int | None = Field(default=None, ge=1, le=100_000)
+    time_limit_s: float | None = Field(default=None, gt=0)
+    disconnect_grace_s: float = Field(default=60.0, ge=0)
+    # An unfinished session idle this long is abandoned: it stops holding a counterbalancing slot.
+    session_timeout_minutes: float = Field(default=60.0, gt=0)
+    practice: Practice | None = None
+    factors: Factors
+    planners: dict[Name, dict[Name, Scalar]] = Field(default_factory=dict)
+    questionnaire: Questionnaire = Questionnaire()
+    completion: Completion
+
+    @model_validator(mode="after")
+    def _planner_tables_match_levels(self) -> StudyConfig:
+        used = set(self.factors.planner) | ({self.practice.planner} if self.practice else set())
+        stray = sorted(set(self.planners) - used)
+        if stray:
+            raise ValueError(
+                f"[planners.{stray[0]}] is not a planner level or the practice planner "
+                f"(levels: {', '.join(self.factors.planner)})"
+            )
+        return self
+
+    @property
+    def conditions(self) -> tuple[Condition, ...]:
+        """Every planner x layout cell, planner-major, in the order the file lists them."""
+        return tuple(Condition(p, lay) for p, lay in product(self.factors.planner, self.factors.layout))
+
+    def planner_params(self, planner: str) -> dict[str, Scalar]:
+        return dict(self.planners.get(planner, {}))
+
+    def canonical_json(self) -> str:
+        """A stable serialisation: equal configs give equal text, whatever the TOML formatting."""
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+    def config_hash(self) -> str:
+        return hashlib.sha256(self.canonical_json().encode()).hexdigest()
+
+
+@dataclass(frozen=True, slots=True)
+class Condition:
+    planner: str
+    layout: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.planner}/{self.layout}"
+
+
+def _loc(loc: tuple[int | str, ...]) -> str:
+    parts: list[str] = []
+    for part in loc:
+        if isinstance(part, int):
+            parts.append(f"[{part}]")
+        else:
+            parts.append(("." if parts else "") + str(part))
+    return "".join(parts) or "(top level)"
+
+
+def _known_keys() -> list[str]:
+    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Questionnaire, Completion]
+    models.append(QuestionnaireItem)
+    return sorted({name for model in models for name in model.model_fields})
+
+
+def _describe(err: dict) -> str:
+    # Model validators report under the model's own location; function names are noise.
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+    if err["type"] == "extra_forbidden":
+        close = difflib.get_close_matches(str(loc[-1]), _known_keys(), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return f"{_loc(loc)}: unknown key{hint}"
+    if err["type"] == "missing":
+        return f"{_loc(loc)}: required key is missing"
+    msg = err["msg"].removeprefix("Value error, ")
+    return f"{_loc(loc)}: {msg}"
+
+
+def parse_study(data: dict, *, source: str = "<study>") -> StudyConfig:
+    """Validate already-parsed TOML data; raises StudyError naming `source` and each field."""
+    try:
+        return StudyConfig.model_validate(data)
+    except ValidationError as exc:
+        raise StudyError([f"{source}: {_describe(e)}" for e in exc.errors()]) from None
+
+
+def parse_study_text(text: str, *, source: str = "<study>") -> StudyConfig:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError([f"{source}: not valid TOML: {exc}"]) from None
+    return parse_study(data, source=source)
+
+
+def load_study(path: Path | str) -> StudyConfig:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise StudyError([f"{path}: cannot read: {exc.strerror or exc}"]) from None
+    return parse_study_text(text, source=str(path))
