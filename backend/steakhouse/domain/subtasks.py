@@ -17,7 +17,7 @@ from steakhouse.domain import tiles
 from steakhouse.domain.layout import Layout, Pos
 from steakhouse.domain.paths import PathTables
 from steakhouse.domain.rules import Event
-from steakhouse.domain.state import Action, AgentState, WorldState
+from steakhouse.domain.state import DIRECTIONS, Action, AgentState, WorldState
 
 
 @dataclass(frozen=True)
@@ -108,27 +108,29 @@ def next_action(
     goal = target(layout, paths, state, agent, name)
     if goal is None:
         return Action.STAY
-    other = state.agents[1 - who].pos
-    options = paths.best_actions(agent, goal, blocked=other)
-    here = paths.distance(agent, goal)
-    if options != [Action.INTERACT]:
-        # When the other agent blocks every shortest move, step aside now and then so that two
-        # agents meeting in a corridor do not wait for each other forever.
-        best_after = _after(paths, agent, goal, options[0], other, layout)
-        if best_after >= here and rng.random() < 0.5:
-            return Action.STAY
-    return options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
+    partner = state.agents[1 - who]
+    options = paths.best_actions(agent, goal, blocked=partner.pos)
+    if options == [Action.INTERACT]:
+        # In place but the partner wants this very tile (it faces us): half the time, step aside
+        # so a single access tile (often the grill's) cannot deadlock the two agents.
+        if partner.faced == agent.pos and rng.random() < 0.5:
+            moves = [a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos)]
+            if moves:
+                return moves[int(rng.integers(len(moves)))]
+        return Action.INTERACT
+    choice = options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
+    d = DIRECTIONS[choice]
+    dest = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+    # Two agents heading for the same tile would collide forever if both insisted; when the
+    # partner faces our next tile, wait half the time (seeded), so one of them goes first.
+    if partner.faced == dest and dest != agent.pos and rng.random() < 0.5:
+        return Action.STAY
+    return choice
 
 
-def _after(paths: PathTables, agent: AgentState, goal: Pos, action: Action, other: Pos, layout: Layout) -> int:
-    from steakhouse.domain.state import DIRECTIONS
-
-    d = DIRECTIONS.get(action)
-    if d is None:
-        return paths.distance(agent, goal)
-    nxt = (agent.pos[0] + d[0], agent.pos[1] + d[1])
-    pos = nxt if layout.walkable(nxt) and nxt != other else agent.pos
-    return paths.distance(AgentState(pos, d, agent.holding), goal)
+def _free(layout: Layout, pos: Pos, d: Pos, other: Pos) -> bool:
+    nxt = (pos[0] + d[0], pos[1] + d[1])
+    return layout.walkable(nxt) and nxt != other
 
 
 def progress(

@@ -1,0 +1,46 @@
+"""Robot policies by contract name. Parameters come from the study config or the CLI as a dict."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from steakhouse.agents.base import RobotPolicy
+from steakhouse.agents.context import Kitchen
+from steakhouse.agents.greedy import GreedyRobot
+
+Factory = Callable[[Kitchen, dict[str, Any]], RobotPolicy]
+
+
+def _greedy(kitchen: Kitchen, params: dict[str, Any]) -> RobotPolicy:
+    if params:
+        raise ValueError(f"planner 'greedy' takes no parameters, got {sorted(params)}")
+    return GreedyRobot(kitchen)
+
+
+_FACTORIES: dict[str, Factory] = {"greedy": _greedy}
+
+
+def register(name: str, factory: Factory) -> None:
+    _FACTORIES[name] = factory
+
+
+def _load_planners() -> None:
+    # The hierarchical planners live in their own package and register themselves on import.
+    try:
+        import steakhouse.agents.planners  # noqa: F401
+    except ModuleNotFoundError as exc:
+        if exc.name != "steakhouse.agents.planners":
+            raise
+
+
+def planner_names() -> tuple[str, ...]:
+    _load_planners()
+    return tuple(_FACTORIES)
+
+
+def make_policy(name: str, kitchen: Kitchen, params: dict[str, Any] | None = None) -> RobotPolicy:
+    _load_planners()
+    if name not in _FACTORIES:
+        raise KeyError(f"unknown planner {name!r}; known: {', '.join(_FACTORIES)}")
+    return _FACTORIES[name](kitchen, dict(params or {}))

@@ -1,0 +1,148 @@
+"""The human's knowledge base (KB): last acknowledged status of each tracked variable.
+
+Tracked variables (as in the original study): each grill, each chopping board, each sink, and
+what the robot holds. A variable's status is acknowledged only after its location has been in
+the FOV for `kb_delay` consecutive ticks showing the same status; leaving the FOV keeps the
+last acknowledged status. The human's own interactions update the KB at once. The KB starts
+equal to the world (the kitchen is empty and known to be so when the trial begins).
+
+KB gap = number of tracked variables whose KB status differs from the world's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from steakhouse.domain import tiles
+from steakhouse.domain.layout import Layout, Pos
+from steakhouse.domain.rules import Event
+from steakhouse.domain.state import HUMAN, ROBOT, WorldState
+from steakhouse.perception.fov import FovTable
+
+ROBOT_VAR = "robot_holding"
+
+
+@dataclass(frozen=True)
+class KbVariable:
+    key: str  # e.g. "grill@7,0", "robot_holding"
+    kind: str  # grill | board | sink | robot
+    pos: Pos | None  # station position; None for the robot (it moves)
+    index: int  # station index within its kind
+
+
+def variables(layout: Layout) -> tuple[KbVariable, ...]:
+    out: list[KbVariable] = []
+    for kind, ch in (("grill", tiles.GRILL), ("board", tiles.BOARD), ("sink", tiles.SINK)):
+        for i, p in enumerate(layout.positions(ch)):
+            out.append(KbVariable(f"{kind}@{p[0]},{p[1]}", kind, p, i))
+    out.append(KbVariable(ROBOT_VAR, "robot", None, 0))
+    return tuple(out)
+
+
+def grill_status(cooked: int | None, cook_time: int) -> str:
+    if cooked is None:
+        return "empty"
+    return "ready" if cooked >= cook_time else "cooking"
+
+
+def board_status(chops: int | None, chop_time: int) -> str:
+    if chops is None:
+        return "empty"
+    return "garnish" if chops >= chop_time else f"onion:{chops}"
+
+
+def sink_status(rinses: int | None, wash_time: int) -> str:
+    if rinses is None:
+        return "empty"
+    return "clean" if rinses >= wash_time else f"dirty:{rinses}"
+
+
+def world_status(layout: Layout, state: WorldState, var: KbVariable) -> str:
+    if var.kind == "grill":
+        return grill_status(state.grills[var.index], layout.cook_time)
+    if var.kind == "board":
+        return board_status(state.boards[var.index], layout.chop_time)
+    if var.kind == "sink":
+        return sink_status(state.sinks[var.index], layout.wash_time)
+    return state.robot.holding or "nothing"
+
+
+@dataclass(frozen=True, slots=True)
+class KnowledgeBase:
+    values: tuple[str, ...]  # acknowledged status per variable
+    seen: tuple[str | None, ...]  # status being watched (None: not in view last tick)
+    streak: tuple[int, ...]  # consecutive ticks `seen` has been watched
+
+    def to_dict(self, vars_: tuple[KbVariable, ...]) -> dict[str, Any]:
+        return {v.key: val for v, val in zip(vars_, self.values, strict=True)}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"values": list(self.values), "seen": list(self.seen), "streak": list(self.streak)}
+
+    @classmethod
+    def from_state_dict(cls, d: dict[str, Any]) -> KnowledgeBase:
+        return cls(tuple(d["values"]), tuple(d["seen"]), tuple(d["streak"]))
+
+
+class KnowledgeModel:
+    """KB dynamics for one layout, FOV and delay (static parts precomputed)."""
+
+    def __init__(self, layout: Layout, fov: FovTable, kb_delay: int = 3) -> None:
+        if kb_delay < 1:
+            raise ValueError(f"kb_delay must be >= 1, got {kb_delay}")
+        self.layout, self.fov, self.delay = layout, fov, kb_delay
+        self.vars = variables(layout)
+
+    def statuses(self, state: WorldState) -> tuple[str, ...]:
+        return tuple(world_status(self.layout, state, v) for v in self.vars)
+
+    def initial(self, state: WorldState) -> KnowledgeBase:
+        n = len(self.vars)
+        return KnowledgeBase(self.statuses(state), (None,) * n, (0,) * n)
+
+    def in_view(self, state: WorldState, var: KbVariable) -> bool:
+        where = state.robot.pos if var.pos is None else var.pos
+        return self.fov.visible(state.human.pos, state.human.facing, where)
+
+    def update(
+        self, kb: KnowledgeBase, state: WorldState, events: tuple[Event, ...] = ()
+    ) -> KnowledgeBase:
+        """The KB after the human observes `state` (the world right after a step with `events`)."""
+        world = self.statuses(state)
+        touched = {e.pos for e in events if e.agent == HUMAN and e.pos is not None}
+        values, seen, streak = list(kb.values), list(kb.seen), list(kb.streak)
+        for i, var in enumerate(self.vars):
+            if var.pos is not None and var.pos in touched:
+                values[i] = world[i]  # the human's own action: known at once
+            if self.in_view(state, var):
+                if seen[i] == world[i]:
+                    streak[i] += 1
+                else:
+                    seen[i], streak[i] = world[i], 1
+                if streak[i] >= self.delay:
+                    values[i] = world[i]
+            else:
+                seen[i], streak[i] = None, 0
+        return KnowledgeBase(tuple(values), tuple(seen), tuple(streak))
+
+    def gap(self, kb: KnowledgeBase, state: WorldState) -> int:
+        return kb_gap(kb, self.statuses(state))
+
+    def value(self, kb: KnowledgeBase, kind: str, index: int = 0) -> str:
+        for i, var in enumerate(self.vars):
+            if var.kind == kind and var.index == index:
+                return kb.values[i]
+        raise KeyError(kind)
+
+    def perfect(self, state: WorldState) -> KnowledgeBase:
+        """A KB equal to the world (a fully perceiving human)."""
+        n = len(self.vars)
+        return KnowledgeBase(self.statuses(state), (None,) * n, (0,) * n)
+
+
+def kb_gap(kb: KnowledgeBase, world: tuple[str, ...]) -> int:
+    return sum(1 for k, w in zip(kb.values, world, strict=True) if k != w)
+
+
+__all__ = ["HUMAN", "ROBOT", "ROBOT_VAR", "KbVariable", "KnowledgeBase", "KnowledgeModel", "kb_gap"]
