@@ -1,0 +1,176 @@
+"""The ORM tables. Schema changes go through an Alembic migration in `migrations/versions/`.
+
+Ids of participants and trials are random strings (`secrets`), so a URL never enumerates other
+people's data; the bearer token check is what protects them, the ids only avoid leaking counts.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import (
+    BigInteger,
+    Boolean,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+from steakhouse.store.types import BigIntPK, JSONType, UTCDateTime, utcnow
+
+# Named constraints, so migrations can drop and alter them on both backends.
+NAMING = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+
+class Base(DeclarativeBase):
+    metadata = MetaData(naming_convention=NAMING)
+
+
+class Study(Base):
+    """A study by slug; its configs live in `study_versions`, the newest being current."""
+
+    __tablename__ = "studies"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    slug: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    # Bumped by every enrolment: the UPDATE takes the row lock (PostgreSQL) or the write lock
+    # (SQLite) that serialises counterbalancing for this study.
+    enrollment_seq: Mapped[int] = mapped_column(Integer, default=0)
+
+    versions: Mapped[list[StudyVersion]] = relationship(back_populates="study", order_by="StudyVersion.version")
+
+
+class StudyVersion(Base):
+    __tablename__ = "study_versions"
+    __table_args__ = (UniqueConstraint("study_id", "version"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"))
+    version: Mapped[int] = mapped_column(Integer)
+    config: Mapped[dict[str, Any]] = mapped_column(JSONType)
+    config_hash: Mapped[str] = mapped_column(String(64))
+    # "file:<path>" when loaded from studies/ at startup, "admin" when put through the admin API.
+    origin: Mapped[str] = mapped_column(String(500))
+    source_text: Mapped[str | None] = mapped_column(Text, nullable=True)
+    warnings: Mapped[list[str]] = mapped_column(JSONType, default=list)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+    study: Mapped[Study] = relationship(back_populates="versions")
+
+
+class Participant(Base):
+    __tablename__ = "participants"
+    __table_args__ = (
+        UniqueConstraint("study_id", "external_key"),
+        Index("ix_participants_study_order", "study_id", "order_key"),
+    )
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"))
+    study_version_id: Mapped[int] = mapped_column(ForeignKey("study_versions.id"))
+    # The identifying recruitment id, "<KEY>:<value>" (e.g. "PROLIFIC_PID:5f3a..."): the resume key.
+    external_key: Mapped[str] = mapped_column(String(200))
+    external_ids: Mapped[dict[str, str]] = mapped_column(JSONType)
+    order_index: Mapped[int] = mapped_column(Integer)
+    order_key: Mapped[str] = mapped_column(String(1000))
+    status: Mapped[str] = mapped_column(String(20), default="consent_pending")
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    last_active_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    consented_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    completed_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    excluded_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    exclusion_reason: Mapped[str | None] = mapped_column(Text, nullable=True)
+
+    study_version: Mapped[StudyVersion] = relationship()
+    trials: Mapped[list[Trial]] = relationship(back_populates="participant", order_by="Trial.position")
+
+
+class ParticipantToken(Base):
+    """Bearer tokens, stored as SHA-256 of the secret. Re-entry issues another token."""
+
+    __tablename__ = "participant_tokens"
+
+    token_hash: Mapped[str] = mapped_column(String(64), primary_key=True)
+    participant_id: Mapped[str] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class Trial(Base):
+    __tablename__ = "trials"
+    __table_args__ = (UniqueConstraint("participant_id", "position"),)
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    participant_id: Mapped[str] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    position: Mapped[int] = mapped_column(Integer)
+    practice: Mapped[bool] = mapped_column(Boolean, default=False)
+    planner: Mapped[str] = mapped_column(String(64))
+    # What actually ran: differs from `planner` when a contract planner was mapped to greedy.
+    planner_effective: Mapped[str] = mapped_column(String(64))
+    planner_params: Mapped[dict[str, Any]] = mapped_column(JSONType, default=dict)
+    layout: Mapped[str] = mapped_column(String(64))
+    seed: Mapped[int] = mapped_column(BigInteger)
+    # pending | running | paused | interrupted | done | abandoned
+    status: Mapped[str] = mapped_column(String(20), default="pending")
+    started_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    ended_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow, onupdate=utcnow)
+    metrics: Mapped[dict[str, Any] | None] = mapped_column(JSONType, nullable=True)
+    # The engine state at `last_tick`, for resuming after a disconnect or a server restart.
+    last_state: Mapped[dict[str, Any] | None] = mapped_column(JSONType, nullable=True)
+    last_tick: Mapped[int | None] = mapped_column(Integer, nullable=True)
+
+    participant: Mapped[Participant] = relationship(back_populates="trials")
+
+
+class Event(Base):
+    """One row per tick of a trial, written in batches by the game loop."""
+
+    __tablename__ = "events"
+    __table_args__ = (UniqueConstraint("trial_id", "tick"),)
+
+    id: Mapped[int] = mapped_column(BigIntPK, primary_key=True, autoincrement=True)
+    trial_id: Mapped[str] = mapped_column(ForeignKey("trials.id", ondelete="CASCADE"))
+    tick: Mapped[int] = mapped_column(Integer)
+    payload: Mapped[dict[str, Any]] = mapped_column(JSONType)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class QuestionnaireAnswer(Base):
+    """One answer to one item after one trial (tidy: a row per participant x trial x item)."""
+
+    __tablename__ = "questionnaire_answers"
+    __table_args__ = (UniqueConstraint("trial_id", "item_id"),)
+
+    id: Mapped[int] = mapped_column(BigIntPK, primary_key=True, autoincrement=True)
+    participant_id: Mapped[str] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    trial_id: Mapped[str] = mapped_column(ForeignKey("trials.id", ondelete="CASCADE"))
+    item_id: Mapped[str] = mapped_column(String(64))
+    value_number: Mapped[float | None] = mapped_column(Float, nullable=True)
+    value_text: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class AdminCredential(Base):
+    """The generated admin token's hash (an env-provided token is never stored)."""
+
+    __tablename__ = "admin_credentials"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    # A fixed "generated" key makes two servers racing at first start insert only one token.
+    kind: Mapped[str] = mapped_column(String(20), unique=True)
+    token_hash: Mapped[str] = mapped_column(String(64))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)

@@ -1,0 +1,150 @@
+"""Data access for participants and their bearer tokens (stored as hashes only)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import case, func, select
+from sqlalchemy.orm import Session, selectinload
+
+from steakhouse.store.models import Participant, ParticipantToken, Trial
+from steakhouse.store.types import utcnow
+
+# Participant.status values; "abandoned" and "excluded" are derived (see derived_status).
+CONSENT_PENDING = "consent_pending"
+IN_PROGRESS = "in_progress"
+COMPLETED = "completed"
+
+
+def get_participant(session: Session, *, participant_id: str) -> Participant | None:
+    return session.get(Participant, participant_id)
+
+
+def get_by_external_key(session: Session, *, study_id: int, external_key: str) -> Participant | None:
+    return session.scalars(
+        select(Participant).where(Participant.study_id == study_id, Participant.external_key == external_key)
+    ).one_or_none()
+
+
+def participant_for_token(session: Session, *, token_hash: str) -> Participant | None:
+    return session.scalars(
+        select(Participant)
+        .join(ParticipantToken, ParticipantToken.participant_id == Participant.id)
+        .where(ParticipantToken.token_hash == token_hash)
+    ).one_or_none()
+
+
+def add_token(session: Session, *, participant_id: str, token_hash: str) -> None:
+    session.add(ParticipantToken(participant_id=participant_id, token_hash=token_hash))
+    session.flush()
+
+
+def create_participant(
+    session: Session,
+    *,
+    participant_id: str,
+    study_id: int,
+    study_version_id: int,
+    external_key: str,
+    external_ids: dict[str, str],
+    order_index: int,
+    order_key: str,
+) -> Participant:
+    now = utcnow()
+    participant = Participant(
+        id=participant_id,
+        study_id=study_id,
+        study_version_id=study_version_id,
+        external_key=external_key,
+        external_ids=external_ids,
+        order_index=order_index,
+        order_key=order_key,
+        status=CONSENT_PENDING,
+        created_at=now,
+        last_active_at=now,
+    )
+    session.add(participant)
+    session.flush()
+    return participant
+
+
+def list_participants(session: Session, *, study_id: int) -> list[Participant]:
+    return list(
+        session.scalars(
+            select(Participant)
+            .where(Participant.study_id == study_id)
+            .options(selectinload(Participant.trials))
+            .order_by(Participant.created_at, Participant.id)
+        )
+    )
+
+
+def order_fill(session: Session, *, study_id: int, active_since: datetime) -> dict[str, dict[str, int]]:
+    """Per order key: completed, in_progress (active since the cutoff), abandoned, excluded.
+
+    Only `completed` + `in_progress` hold a counterbalancing slot: excluded participants never
+    do, and unfinished sessions idle since before `active_since` have timed out.
+    """
+    excluded = Participant.excluded_at.is_not(None)
+    done = Participant.status == COMPLETED
+    active = Participant.last_active_at >= active_since
+    bucket = case(
+        (excluded, "excluded"),
+        (done, "completed"),
+        (active, "in_progress"),
+        else_="abandoned",
+    )
+    rows = session.execute(
+        select(Participant.order_key, bucket, func.count())
+        .where(Participant.study_id == study_id)
+        .group_by(Participant.order_key, bucket)
+    )
+    fill: dict[str, dict[str, int]] = {}
+    for key, kind, count in rows:
+        entry = fill.setdefault(key, {"completed": 0, "in_progress": 0, "abandoned": 0, "excluded": 0})
+        entry[kind] = count
+    return fill
+
+
+def touch(session: Session, *, participant_id: str) -> None:
+    """Mark the participant active now (keeps their counterbalancing slot from timing out)."""
+    participant = session.get(Participant, participant_id)
+    if participant is not None:
+        participant.last_active_at = utcnow()
+        session.flush()
+
+
+def record_consent(session: Session, *, participant: Participant) -> None:
+    if participant.consented_at is None:
+        participant.consented_at = utcnow()
+        participant.status = IN_PROGRESS
+    participant.last_active_at = utcnow()
+    session.flush()
+
+
+def mark_completed(session: Session, *, participant: Participant) -> None:
+    if participant.completed_at is None:
+        participant.completed_at = utcnow()
+        participant.status = COMPLETED
+        session.flush()
+
+
+def exclude(session: Session, *, participant: Participant, reason: str) -> None:
+    """Exclusion keeps every row; it only flags the participant (and frees their slot)."""
+    participant.excluded_at = participant.excluded_at or utcnow()
+    participant.exclusion_reason = reason
+    session.flush()
+
+
+def derived_status(participant: Participant, *, active_since: datetime) -> str:
+    if participant.excluded_at is not None:
+        return "excluded"
+    if participant.status == COMPLETED:
+        return COMPLETED
+    if participant.last_active_at < active_since:
+        return "abandoned"
+    return participant.status
+
+
+def trials_of(session: Session, *, participant_id: str) -> list[Trial]:
+    return list(session.scalars(select(Trial).where(Trial.participant_id == participant_id).order_by(Trial.position)))

@@ -1,0 +1,156 @@
+"""Data access for trials and their per-tick events: what the game loop reads and writes.
+
+The websocket game loop (server/game/) uses these:
+    get_trial_for_participant(session, trial_id=, participant_id=)   the token check
+    update_trial_progress(session, trial_id=, status=, last_tick=, last_state=)
+    append_events(session, trial_id=, rows=[{"tick": int, "payload": {...}}, ...])
+    finish_trial(session, trial_id=, status="done"|"abandoned", metrics={...})
+Each flushes; the caller commits (e.g. one commit per second of events plus progress).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from sqlalchemy import insert, select
+from sqlalchemy.orm import Session
+
+from steakhouse.store.models import Event, Participant, Trial
+from steakhouse.store.types import utcnow
+
+PENDING = "pending"
+RUNNING = "running"
+PAUSED = "paused"
+INTERRUPTED = "interrupted"
+DONE = "done"
+ABANDONED = "abandoned"
+# A trial in one of these is over: the flow moves on to its questionnaire or the next trial.
+FINISHED: frozenset[str] = frozenset({DONE, ABANDONED})
+UNFINISHED: frozenset[str] = frozenset({PENDING, RUNNING, PAUSED, INTERRUPTED})
+STATUSES: frozenset[str] = FINISHED | UNFINISHED
+
+
+def get_trial(session: Session, *, trial_id: str) -> Trial | None:
+    return session.get(Trial, trial_id)
+
+
+def get_trial_for_participant(session: Session, *, trial_id: str, participant_id: str) -> Trial | None:
+    """The trial only if it belongs to this participant; None otherwise (never another's)."""
+    return session.scalars(
+        select(Trial).where(Trial.id == trial_id, Trial.participant_id == participant_id)
+    ).one_or_none()
+
+
+def create_trial(
+    session: Session,
+    *,
+    trial_id: str,
+    participant_id: str,
+    position: int,
+    practice: bool,
+    planner: str,
+    planner_effective: str,
+    planner_params: Mapping[str, Any],
+    layout: str,
+    seed: int,
+) -> Trial:
+    trial = Trial(
+        id=trial_id,
+        participant_id=participant_id,
+        position=position,
+        practice=practice,
+        planner=planner,
+        planner_effective=planner_effective,
+        planner_params=dict(planner_params),
+        layout=layout,
+        seed=seed,
+        status=PENDING,
+    )
+    session.add(trial)
+    session.flush()
+    return trial
+
+
+def _check_status(status: str) -> None:
+    if status not in STATUSES:
+        raise ValueError(f"unknown trial status {status!r} (one of {', '.join(sorted(STATUSES))})")
+
+
+def update_trial_progress(
+    session: Session,
+    *,
+    trial_id: str,
+    status: str | None = None,
+    last_tick: int | None = None,
+    last_state: dict[str, Any] | None = None,
+) -> Trial:
+    """Record a running trial's status and resume point; also marks its participant active.
+
+    The first move to "running" stamps `started_at`. A finished trial is not reopened.
+    """
+    trial = session.get(Trial, trial_id)
+    if trial is None:
+        raise LookupError(f"no trial {trial_id!r}")
+    if status is not None:
+        _check_status(status)
+        if status in FINISHED:
+            raise ValueError("use finish_trial to end a trial")
+        if trial.status in FINISHED:
+            raise ValueError(f"trial {trial_id!r} is already {trial.status}")
+        trial.status = status
+        if status == RUNNING and trial.started_at is None:
+            trial.started_at = utcnow()
+    if last_tick is not None:
+        trial.last_tick = last_tick
+    if last_state is not None:
+        trial.last_state = last_state
+    trial.updated_at = utcnow()
+    participant = session.get(Participant, trial.participant_id)
+    if participant is not None:
+        participant.last_active_at = utcnow()
+    session.flush()
+    return trial
+
+
+def finish_trial(session: Session, *, trial_id: str, status: str, metrics: Mapping[str, Any]) -> Trial:
+    """End a trial ("done" or "abandoned") with its final metrics. Idempotent for the same end."""
+    if status not in FINISHED:
+        raise ValueError(f"a trial finishes as one of {sorted(FINISHED)}, not {status!r}")
+    trial = session.get(Trial, trial_id)
+    if trial is None:
+        raise LookupError(f"no trial {trial_id!r}")
+    if trial.status in FINISHED and trial.status != status:
+        raise ValueError(f"trial {trial_id!r} already ended as {trial.status}")
+    now = utcnow()
+    trial.status = status
+    trial.metrics = dict(metrics)
+    trial.started_at = trial.started_at or now
+    trial.ended_at = trial.ended_at or now
+    trial.updated_at = now
+    participant = session.get(Participant, trial.participant_id)
+    if participant is not None:
+        participant.last_active_at = now
+    session.flush()
+    return trial
+
+
+def append_events(session: Session, *, trial_id: str, rows: Iterable[Mapping[str, Any]]) -> int:
+    """Bulk-insert tick rows ({"tick": int, "payload": dict}); returns how many were written.
+
+    (trial_id, tick) is unique: writing a tick twice raises IntegrityError, so a replayed
+    batch after a reconnect must start after the trial's `last_tick`.
+    """
+    now = utcnow()
+    values = [{"trial_id": trial_id, "tick": int(r["tick"]), "payload": r["payload"], "created_at": now} for r in rows]
+    if values:
+        session.execute(insert(Event), values)
+    return len(values)
+
+
+def list_events(session: Session, *, trial_id: str, after_tick: int = -1, limit: int = 1000) -> list[Event]:
+    return list(
+        session.scalars(
+            select(Event).where(Event.trial_id == trial_id, Event.tick > after_tick).order_by(Event.tick).limit(limit)
+        )
+    )
