@@ -156,6 +156,12 @@ def parse_layout(data: dict[str, Any], source: str = "<layout>") -> Layout:
             fail(f"'{key}' must be a positive integer, got {value!r}")
             value = default
         params[key] = value
+    # A quoted "false" would be truthy and silently put a kitchen into the simulation set.
+    if not isinstance(data.get("sim_set", False), bool):
+        fail(f"'sim_set' must be true or false, got {data['sim_set']!r}")
+    for key in ("family", "description"):
+        if key in data and not isinstance(data[key], str):
+            fail(f"'{key}' must be a string, got {data[key]!r}")
     raw = data.get("grid")
     if not isinstance(raw, str) or not raw.strip():
         fail("'grid' must be a non-empty multi-line string")
@@ -253,7 +259,8 @@ def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
     """Import an Overcooked-AI `.layout` file: a Python dict literal, never executed."""
     try:
         data = ast.literal_eval(text)
-    except (ValueError, SyntaxError) as exc:
+    except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError) as exc:
+        # TypeError: an unhashable dict key such as {[1]: 2}; the last two: absurdly deep nesting.
         raise LayoutError([LayoutProblem(source, f"not a Python dict literal: {exc}")]) from exc
     if not isinstance(data, dict):
         raise LayoutError([LayoutProblem(source, "a .layout file must hold a dict literal")])
