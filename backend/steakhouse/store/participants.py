@@ -148,3 +148,12 @@ def derived_status(participant: Participant, *, active_since: datetime) -> str:
 
 def trials_of(session: Session, *, participant_id: str) -> list[Trial]:
     return list(session.scalars(select(Trial).where(Trial.participant_id == participant_id).order_by(Trial.position)))
+
+
+def count_by_version(session: Session, *, study_id: int) -> dict[int, int]:
+    rows = session.execute(
+        select(Participant.study_version_id, func.count())
+        .where(Participant.study_id == study_id)
+        .group_by(Participant.study_version_id)
+    )
+    return {version_id: count for version_id, count in rows}

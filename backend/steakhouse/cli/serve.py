@@ -1,0 +1,75 @@
+"""`steakhouse serve`: the study platform on uvicorn (SQLite in ./data unless told otherwise).
+
+Before listening it migrates the database (`alembic upgrade head`), loads `studies/` and
+`layouts/`, and sets up the admin token; a bad study or layout file is reported, one problem a
+line, and the command exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("serve", help="run the study platform (web server)")
+    parser.add_argument("--host", default=None, help="interface to bind (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=None, help="port (default 8000; 0 = any free)")
+    parser.add_argument(
+        "--database-url",
+        default=None,
+        help="SQLAlchemy URL, e.g. postgresql+psycopg://user@host/db "
+        "(default: STEAKHOUSE_DATABASE_URL, else SQLite at <data dir>/steakhouse.db)",
+    )
+    parser.add_argument("--data-dir", type=Path, default=None, help="data folder (default ./data)")
+    parser.add_argument("--studies-dir", type=Path, default=None, help="study configs to load")
+    parser.add_argument("--tick-hz", type=float, default=None, help="override every study's tick rate")
+    parser.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import uvicorn
+    from pydantic import ValidationError
+
+    from steakhouse.domain.layout import LayoutError
+    from steakhouse.server.main import create_app
+    from steakhouse.server.settings import Settings
+    from steakhouse.server.state import prepare
+    from steakhouse.study.errors import StudyError
+
+    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    overrides = {
+        "host": args.host,
+        "port": args.port,
+        "database_url": args.database_url,
+        "data_dir": args.data_dir,
+        "studies_dir": args.studies_dir,
+        "tick_hz": args.tick_hz,
+    }
+    try:
+        settings = Settings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as exc:
+        for err in exc.errors():
+            print(f"steakhouse serve: {'.'.join(map(str, err['loc']))}: {err['msg']}", file=sys.stderr)
+        return 2
+    try:
+        state = prepare(settings)
+    except (StudyError, LayoutError) as exc:
+        print("steakhouse serve: cannot start, invalid configuration:", file=sys.stderr)
+        for problem in exc.problems:
+            print(f"  {problem}", file=sys.stderr)
+        return 1
+    app = create_app(settings, state=state)
+    uvicorn.run(
+        app,
+        host=settings.host,
+        port=settings.port,
+        log_level=args.log_level,
+        # The app's own logging config stays; uvicorn adds its access log.
+        log_config=None,
+        timeout_graceful_shutdown=5,
+    )
+    return 0

@@ -1,0 +1,37 @@
+"""Assembles the FastAPI app; the parts live in routes/, services/, schemas/ and deps.py."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.staticfiles import StaticFiles
+
+from steakhouse.server.routes import admin, health, pages, participants, studies, trials
+from steakhouse.server.settings import Settings, get_settings
+from steakhouse.server.state import AppState, prepare
+
+
+def create_app(settings: Settings | None = None, *, state: AppState | None = None) -> FastAPI:
+    """The app; `state` is what `prepare` made (else the lifespan prepares it at startup)."""
+    settings = settings or (state.settings if state else get_settings())
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.steakhouse = state or prepare(settings)
+        try:
+            yield
+        finally:
+            app.state.steakhouse.db.dispose()
+
+    app = FastAPI(
+        title="Steakhouse",
+        summary="User studies of human-robot collaboration under a limited field of view",
+        lifespan=lifespan,
+    )
+    for module in (health, studies, participants, trials, admin, pages):
+        app.include_router(module.router)
+    if settings.frontend_dir.is_dir():
+        app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")
+    return app

@@ -1,0 +1,101 @@
+"""The participant flow: entry (or resume), consent, progress.
+
+Every call after entry carries the participant's bearer token, and a token only ever reaches
+its own participant: another id in the path is a 403. Responses never name a trial's planner.
+"""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, status
+
+from steakhouse.server.deps import CurrentParticipant, SessionDep, StateDep
+from steakhouse.server.schemas.participant import (
+    EntryCreate,
+    EntryPublic,
+    NextStep,
+    ProgressPublic,
+    StudyTexts,
+    TrialPublic,
+    TrialStatusPublic,
+)
+from steakhouse.server.services import flow
+from steakhouse.server.services.enrollment import MissingIdentity, StudyNotFound, enroll
+from steakhouse.store.models import Participant
+
+router = APIRouter(tags=["participants"])
+
+
+@router.post(
+    "/api/studies/{slug}/participants",
+    response_model=EntryPublic,
+    status_code=status.HTTP_201_CREATED,
+)
+def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateDep) -> EntryPublic:
+    """Enter a study, or resume: the same recruitment id returns the same participant and
+    assignment (with a fresh token; earlier tokens stay valid). Always 201, `resumed` tells."""
+    try:
+        entry = enroll(session, slug=slug, external_ids=body.external_ids, planner_names=state.planner_names)
+    except StudyNotFound:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}") from None
+    except MissingIdentity as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=str(exc)) from None
+    participant = entry.participant
+    return EntryPublic(
+        participant_id=participant.id,
+        token=entry.token,
+        resumed=entry.resumed,
+        trials=[
+            TrialPublic(trial_id=t.id, position=t.position, practice=t.practice, layout=t.layout)
+            for t in participant.trials
+        ],
+    )
+
+
+def _own(participant_id: str, participant: Participant) -> Participant:
+    if participant.id != participant_id:
+        raise HTTPException(status.HTTP_403_FORBIDDEN, detail="this token belongs to another participant")
+    return participant
+
+
+def progress_public(progress: flow.Progress) -> ProgressPublic:
+    participant, config = progress.participant, progress.config
+    complete = progress.step == "complete"
+    return ProgressPublic(
+        participant_id=participant.id,
+        study=StudyTexts(
+            slug=config.slug,
+            title=config.title,
+            consent=config.consent,
+            instructions=config.instructions,
+        ),
+        status=participant.status,
+        consented=participant.consented_at is not None,
+        next=NextStep(step=progress.step, trial_id=progress.trial_id),
+        trials_done=progress.finished_trials,
+        trials_total=len(progress.trials),
+        trials=[
+            TrialStatusPublic(
+                trial_id=row.trial.id,
+                position=row.trial.position,
+                practice=row.trial.practice,
+                layout=row.trial.layout,
+                status=row.trial.status,
+                questionnaire=row.questionnaire,
+            )
+            for row in progress.trials
+        ],
+        completion_code=config.completion.code if complete else None,
+        redirect_url=str(config.completion.redirect_url) if complete and config.completion.redirect_url else None,
+    )
+
+
+@router.get("/api/participants/{participant_id}", response_model=ProgressPublic)
+def read_progress(participant_id: str, participant: CurrentParticipant, session: SessionDep) -> ProgressPublic:
+    """Progress and the next step; `completion_code` (and `redirect_url`) once finished."""
+    return progress_public(flow.progress(session, participant=_own(participant_id, participant)))
+
+
+@router.post("/api/participants/{participant_id}/consent", response_model=ProgressPublic)
+def give_consent(participant_id: str, participant: CurrentParticipant, session: SessionDep) -> ProgressPublic:
+    """Record consent (idempotent: the first time is kept)."""
+    return progress_public(flow.consent(session, participant=_own(participant_id, participant)))

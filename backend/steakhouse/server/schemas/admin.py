@@ -1,0 +1,128 @@
+"""Admin API bodies: the full picture, planners included."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class StudySummary(BaseModel):
+    slug: str
+    title: str
+    version: int
+    config_hash: str
+    origin: str
+    created_at: datetime
+    participants: int
+    warnings: list[str]
+
+
+class StudyVersionInfo(BaseModel):
+    version: int
+    config_hash: str
+    origin: str
+    created_at: datetime
+    participants: int
+
+
+class StudyDetail(StudySummary):
+    config: dict[str, Any]
+    source_text: str | None
+    orders: list[list[str]]
+    versions: list[StudyVersionInfo]
+
+
+class StudyPut(BaseModel):
+    """A config to load or replace: TOML text (as in studies/), or the same as a JSON object."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    toml: str | None = Field(default=None, max_length=1_000_000)
+    config: dict[str, Any] | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self) -> StudyPut:
+        if (self.toml is None) == (self.config is None):
+            raise ValueError("give exactly one of 'toml' or 'config'")
+        return self
+
+
+class StudyPutResult(BaseModel):
+    slug: str
+    version: int
+    created: bool
+    changed: bool
+    warnings: list[str]
+
+
+class TrialAdmin(BaseModel):
+    trial_id: str
+    position: int
+    practice: bool
+    planner: str
+    planner_effective: str
+    planner_params: dict[str, Any]
+    layout: str
+    seed: int
+    status: str
+    started_at: datetime | None
+    ended_at: datetime | None
+    last_tick: int | None
+    metrics: dict[str, Any] | None
+    questionnaire: dict[str, int | float | str]
+
+
+class ParticipantAdmin(BaseModel):
+    participant_id: str
+    external_ids: dict[str, str]
+    status: str
+    study_version: int
+    order_index: int
+    order: list[str]
+    created_at: datetime
+    last_active_at: datetime
+    consented_at: datetime | None
+    completed_at: datetime | None
+    excluded: bool
+    exclusion_reason: str | None
+    trials_done: int
+    trials_total: int
+    trials: list[TrialAdmin]
+
+
+class OrderFill(BaseModel):
+    order_index: int
+    order: list[str]
+    completed: int
+    in_progress: int
+    abandoned: int
+    excluded: int
+    counted: int = Field(description="completed + in_progress: what assignment balances")
+
+
+class CounterbalanceFill(BaseModel):
+    study: str
+    version: int
+    scheme: str
+    orders: list[OrderFill]
+    spread: int = Field(description="max - min of counted over orders")
+
+
+class ExclusionCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    reason: str = Field(min_length=1, max_length=2000)
+
+
+class EventPublic(BaseModel):
+    tick: int
+    payload: dict[str, Any]
+    created_at: datetime
+
+
+class EventPage(BaseModel):
+    trial_id: str
+    events: list[EventPublic]
+    next_after_tick: int | None = Field(description="pass as after_tick for the next page")

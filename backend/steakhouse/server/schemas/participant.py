@@ -1,0 +1,101 @@
+"""Participant-facing bodies. Blinding: none of these has a planner field."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+
+ExternalKey = Annotated[str, StringConstraints(pattern=r"^[A-Za-z][A-Za-z0-9_]{0,63}$")]
+ExternalValue = Annotated[str, StringConstraints(min_length=1, max_length=128, strip_whitespace=True)]
+
+
+class EntryCreate(BaseModel):
+    """Recruitment ids from the entry URL: PROLIFIC_PID (and STUDY_ID, SESSION_ID) or a
+    generic `participant`. The identifying one resumes the same participant on re-entry."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    external_ids: dict[ExternalKey, ExternalValue] = Field(max_length=16)
+
+
+class TrialPublic(BaseModel):
+    trial_id: str
+    position: int
+    practice: bool
+    layout: str
+
+
+class TrialStatusPublic(TrialPublic):
+    status: str
+    questionnaire: Literal["none", "pending", "done"]
+
+
+class EntryPublic(BaseModel):
+    participant_id: str
+    token: str
+    resumed: bool
+    trials: list[TrialPublic]
+
+
+class NextStep(BaseModel):
+    step: Literal["consent", "trial", "questionnaire", "complete"]
+    trial_id: str | None = None
+
+
+class StudyTexts(BaseModel):
+    slug: str
+    title: str
+    consent: str
+    instructions: str
+
+
+class ProgressPublic(BaseModel):
+    participant_id: str
+    study: StudyTexts
+    status: str
+    consented: bool
+    next: NextStep
+    trials_done: int
+    trials_total: int
+    trials: list[TrialStatusPublic]
+    completion_code: str | None = None
+    redirect_url: str | None = None
+
+
+class QuestionnaireItemPublic(BaseModel):
+    id: str
+    prompt: str
+    kind: Literal["scale", "text"]
+    min: int
+    max: int
+    step: int
+    anchors: tuple[str, str] | None
+    required: bool
+    max_length: int
+
+
+class TrialDetailPublic(TrialStatusPublic):
+    """What the game page needs before it opens the websocket."""
+
+    tick_hz: float
+    fov_degrees: float
+    horizon: int | None
+    time_limit_s: float | None
+    questionnaire_items: list[QuestionnaireItemPublic]
+
+
+AnswerValue = int | str | None
+
+
+class AnswersCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    answers: dict[str, AnswerValue] = Field(max_length=200)
+
+
+class AnswersPublic(BaseModel):
+    trial_id: str
+    answers: dict[str, int | float | str]
+    created: bool
+    next: NextStep

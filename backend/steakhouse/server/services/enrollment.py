@@ -1,0 +1,165 @@
+"""Entering a study: resume by recruitment id, or assign a counterbalanced order and trials.
+
+Concurrency: a new participant is created inside one transaction that first takes the study's
+lock (store.studies.lock_study), then re-checks the recruitment id, counts the order fill and
+inserts. Two simultaneous entries therefore see each other's rows, and cannot both take the
+last free slot of an order; the unique (study, recruitment id) key backs up the resume check.
+"""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+
+from sqlalchemy.orm import Session
+
+from steakhouse.server.services.auth import hash_token, new_token
+from steakhouse.server.services.catalog import config_of
+from steakhouse.store import participants as participant_store
+from steakhouse.store import studies as study_store
+from steakhouse.store import trials as trial_store
+from steakhouse.store.models import Participant, Study
+from steakhouse.store.types import utcnow
+from steakhouse.study.config import Condition, StudyConfig
+from steakhouse.study.counterbalance import choose_order, condition_orders, order_key
+from steakhouse.study.planners import resolve_planner
+
+# Which recruitment id identifies a person, in order of preference. Other ids (STUDY_ID,
+# SESSION_ID, ...) are kept with the participant but do not decide who they are: Prolific gives a
+# returning participant a new SESSION_ID.
+IDENTITY_KEYS: tuple[str, ...] = ("PROLIFIC_PID", "participant")
+
+
+class StudyNotFound(LookupError):
+    pass
+
+
+class MissingIdentity(ValueError):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Enrollment:
+    participant: Participant
+    token: str
+    resumed: bool
+
+
+def identity_of(external_ids: Mapping[str, str]) -> str:
+    for key in IDENTITY_KEYS:
+        value = external_ids.get(key)
+        if value:
+            return f"{key}:{value}"
+    raise MissingIdentity(f"external_ids needs one of: {', '.join(IDENTITY_KEYS)}")
+
+
+def order_counts(
+    session: Session, *, study_id: int, orders: list[tuple[Condition, ...]], active_since: datetime
+) -> list[int]:
+    """Participants holding each order: valid completions plus recently active sessions."""
+    fill = participant_store.order_fill(session, study_id=study_id, active_since=active_since)
+    counts = []
+    for order in orders:
+        entry = fill.get(order_key(order), {})
+        counts.append(entry.get("completed", 0) + entry.get("in_progress", 0))
+    return counts
+
+
+def active_cutoff(config: StudyConfig, now: datetime) -> datetime:
+    return now - timedelta(minutes=config.session_timeout_minutes)
+
+
+def _resume(session: Session, participant: Participant) -> Enrollment:
+    token = new_token()
+    participant_store.add_token(session, participant_id=participant.id, token_hash=hash_token(token))
+    participant.last_active_at = utcnow()
+    session.commit()
+    return Enrollment(participant=participant, token=token, resumed=True)
+
+
+def enroll(
+    session: Session,
+    *,
+    slug: str,
+    external_ids: Mapping[str, str],
+    planner_names: Collection[str],
+) -> Enrollment:
+    study = study_store.get_study(session, slug=slug)
+    if study is None:
+        raise StudyNotFound(slug)
+    key = identity_of(external_ids)
+    existing = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
+    if existing is not None:
+        return _resume(session, existing)
+    # End any read transaction so the lock below is the first statement of a fresh one (SQLite
+    # cannot upgrade a stale read snapshot to a write without failing).
+    session.commit()
+    study_store.lock_study(session, study_id=study.id)
+    existing = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
+    if existing is not None:  # a simultaneous entry with the same id got here first
+        return _resume(session, existing)
+    participant = _assign(session, study=study, external_key=key, external_ids=external_ids, planners=planner_names)
+    token = new_token()
+    participant_store.add_token(session, participant_id=participant.id, token_hash=hash_token(token))
+    session.commit()
+    return Enrollment(participant=participant, token=token, resumed=False)
+
+
+def _assign(
+    session: Session,
+    *,
+    study: Study,
+    external_key: str,
+    external_ids: Mapping[str, str],
+    planners: Collection[str],
+) -> Participant:
+    version = study_store.current_version(session, study_id=study.id)
+    if version is None:
+        raise StudyNotFound(study.slug)
+    config = config_of(version)
+    orders = condition_orders(config)
+    counts = order_counts(session, study_id=study.id, orders=orders, active_since=active_cutoff(config, utcnow()))
+    index = choose_order(counts)
+    participant = participant_store.create_participant(
+        session,
+        participant_id=f"p_{secrets.token_hex(8)}",
+        study_id=study.id,
+        study_version_id=version.id,
+        external_key=external_key,
+        external_ids=dict(external_ids),
+        order_index=index,
+        order_key=order_key(orders[index]),
+    )
+    _create_trials(session, participant=participant, config=config, order=orders[index], planners=planners)
+    return participant
+
+
+def _create_trials(
+    session: Session,
+    *,
+    participant: Participant,
+    config: StudyConfig,
+    order: tuple[Condition, ...],
+    planners: Collection[str],
+) -> None:
+    plan: list[tuple[bool, str, str]] = []
+    if config.practice is not None:
+        plan.append((True, config.practice.planner, config.practice.layout))
+    # Blocked repetitions: a condition's trials come one after another, in the assigned order.
+    for condition in order:
+        plan.extend([(False, condition.planner, condition.layout)] * config.trials_per_condition)
+    for position, (practice, planner, layout) in enumerate(plan):
+        trial_store.create_trial(
+            session,
+            trial_id=f"t_{secrets.token_hex(8)}",
+            participant_id=participant.id,
+            position=position,
+            practice=practice,
+            planner=planner,
+            planner_effective=resolve_planner(planner, planners).effective,
+            planner_params=config.planner_params(planner),
+            layout=layout,
+            seed=secrets.randbits(63),
+        )
