@@ -168,7 +168,6 @@ def parse_layout(data: dict[str, Any], source: str = "<layout>") -> Layout:
         raise LayoutError(problems)
     # Trailing spaces in the original maps are padding, not floor: a kitchen is closed by counters.
     rows = [r.rstrip() for r in raw.strip("\n").split("\n")]
-    rows = [r.strip() if _indented_dict_row(r) else r for r in rows]
     while rows and not rows[-1]:
         rows.pop()
     width = len(rows[0]) if rows else 0
@@ -233,11 +232,6 @@ def parse_layout(data: dict[str, Any], source: str = "<layout>") -> Layout:
     )
 
 
-def _indented_dict_row(row: str) -> bool:
-    # Overcooked-AI .layout grids indent continuation rows with spaces; rows never start with floor.
-    return row.startswith(" ") and row.strip() != ""
-
-
 def load_layout(path: str | Path) -> Layout:
     """Load a layout TOML file, or an Overcooked-AI `.layout` dict literal (parsed safely)."""
     path = Path(path)
@@ -266,10 +260,15 @@ def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
         raise LayoutError([LayoutProblem(source, "a .layout file must hold a dict literal")])
     orders = data.get("start_order_list")
     n_orders = len([o for o in str(orders).split(",") if o.strip()]) if orders else DEFAULTS["orders"]
+    grid = data.get("grid")
+    if isinstance(grid, str):
+        # .layout grids indent continuation rows to line up under the first; rows never start
+        # with floor, so the indentation is not part of the map. (TOML grids keep every column.)
+        grid = "\n".join(r.strip() for r in grid.split("\n"))
     converted = {
         "name": Path(source).stem,
         "family": "imported",
-        "grid": data.get("grid"),
+        "grid": grid,
         "orders": n_orders,
     }
     for key in ("cook_time", "chop_time", "wash_time"):
