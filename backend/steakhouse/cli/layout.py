@@ -1,0 +1,102 @@
+"""`steakhouse layout check FILE…` and `steakhouse layout list`.
+
+`check` validates layout TOML files and Overcooked-AI `.layout` files (a folder stands for the
+layout files inside it). Every problem goes to stderr on its own line, naming the file and, where
+it has one, the grid row and column; each valid file gets an `ok` line on stdout. Exit 0 when every
+file is valid, 1 otherwise (as `study check`). Two files declaring the same layout name are a
+problem too, since layouts/ is looked up by name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from steakhouse.domain.layout import Layout, LayoutError, LayoutProblem
+
+LAYOUT_SUFFIXES = (".toml", ".layout")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("layout", help="layout files: validate, list")
+    sub = parser.add_subparsers(dest="layout_command", metavar="ACTION", required=True)
+    check = sub.add_parser("check", help="validate layout files (.toml or Overcooked-AI .layout)")
+    check.add_argument("files", nargs="+", type=Path, metavar="FILE", help="layout files or folders of them")
+    check.set_defaults(func=run_check)
+    listing = sub.add_parser("list", help="list the layouts of a folder (default: the repository's layouts/)")
+    listing.add_argument("--layouts-dir", type=Path, default=None, metavar="DIR")
+    listing.add_argument("--json", action="store_true", help="print the layouts as JSON")
+    listing.set_defaults(func=run_list)
+
+
+def expand(paths: list[Path]) -> list[Path]:
+    """Files as given; a folder becomes its layout files, sorted."""
+    out: list[Path] = []
+    for path in paths:
+        if path.is_dir():
+            out.extend(sorted(p for p in path.iterdir() if p.suffix in LAYOUT_SUFFIXES))
+        else:
+            out.append(path)
+    return out
+
+
+def check_files(paths: list[Path]) -> tuple[list[tuple[Path, Layout]], list[LayoutProblem]]:
+    """Load every file; collect all problems instead of stopping at the first bad file."""
+    from steakhouse.domain.layout import load_layout
+
+    layouts: list[tuple[Path, Layout]] = []
+    problems: list[LayoutProblem] = []
+    first_file: dict[str, Path] = {}
+    for path in paths:
+        if path.suffix not in LAYOUT_SUFFIXES:
+            problems.append(LayoutProblem(str(path), "not a layout file (expected .toml or .layout)"))
+            continue
+        try:
+            layout = load_layout(path)
+        except LayoutError as exc:
+            problems.extend(exc.problems)
+            continue
+        if layout.name in first_file:
+            problems.append(
+                LayoutProblem(str(path), f"duplicate layout name {layout.name!r} (also in {first_file[layout.name]})")
+            )
+            continue
+        first_file[layout.name] = path
+        layouts.append((path, layout))
+    return layouts, problems
+
+
+def run_check(args: argparse.Namespace) -> int:
+    paths = expand(args.files)
+    if not paths:
+        print("no layout files found", file=sys.stderr)
+        return 1
+    layouts, problems = check_files(paths)
+    for problem in problems:
+        print(problem, file=sys.stderr)
+    for path, layout in layouts:
+        print(
+            f"{path}: ok: layout {layout.name!r} ({layout.family}), {layout.width}x{layout.height}, "
+            f"{layout.orders} orders"
+        )
+    return 1 if problems else 0
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from steakhouse.domain.layout import available_layouts
+
+    try:
+        layouts = available_layouts(args.layouts_dir)
+    except LayoutError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps([lay.to_dict() for lay in layouts.values()], indent=2))
+        return 0
+    for lay in layouts.values():
+        mark = "sim" if lay.sim_set else ""
+        print(f"{lay.name:<14} {lay.family:<10} {lay.width:>2}x{lay.height:<2} {mark:<3} {lay.description}")
+    return 0
