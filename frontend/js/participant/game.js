@@ -1,0 +1,295 @@
+// The game: the participant's masked view from the server's frames, the side panel with the
+// subtask buttons, and the keyboard interrupts. The socket (net/socket.js) reconnects by itself
+// and the server resumes the same trial; inputs are never queued across a reconnect.
+
+import { ReconnectingSocket, SocketState, wsUrl } from "../net/socket.js";
+import { drawObject, KitchenView } from "../render/kitchen.js";
+import { fromFrame } from "../render/scene.js";
+import { h, mount } from "../ui/dom.js";
+import { objectLabel, subtaskLabel } from "../ui/labels.js";
+
+// Keys by physical position (event.code), so WASD/E work on AZERTY and other layouts too.
+const MOVE_CODES = { KeyW: "up", KeyA: "left", KeyS: "down", KeyD: "right" };
+const MOVE_KEYS = { ArrowUp: "up", ArrowDown: "down", ArrowLeft: "left", ArrowRight: "right" };
+const END_PAUSE_MS = 1200;
+
+/** Play one trial to its end; resolves when the participant should move on. */
+export async function playTrial(ctx, progress, trial) {
+  const detail = await ctx.session.trial(trial.trial_id);
+  return new Promise((resolve) => {
+    const game = new Game(ctx, progress, detail, resolve);
+    game.start();
+  });
+}
+
+class Game {
+  constructor(ctx, progress, detail, done) {
+    this.ctx = ctx;
+    this.progress = progress;
+    this.detail = detail;
+    this.done = done;
+    this.tickMs = 1000 / (detail.tick_hz || 4);
+    this.lastFrame = null;
+    this.lastFrameAt = 0;
+    this.sentTick = null; // tick of the last input sent: one input per tick
+    this.pending = null; // the latest input typed after that, sent with the next frame
+    this.subtaskNames = [];
+    this.finished = false;
+    this.onKey = (e) => this.handleKey(e);
+  }
+
+  start() {
+    this.buildDom();
+    this.view = new KitchenView(this.canvas, { container: this.canvasWrap });
+    const measured = this.progress.trials.filter((t) => !t.practice);
+    const number = measured.findIndex((t) => t.trial_id === this.detail.trial_id) + 1;
+    this.title.textContent = this.detail.practice ? "Practice round" : `Round ${number} of ${measured.length}`;
+    this.exposeForTests();
+    document.addEventListener("keydown", this.onKey);
+    const token = encodeURIComponent(this.ctx.session.token);
+    this.socket = new ReconnectingSocket(wsUrl(`/ws/trials/${encodeURIComponent(this.detail.trial_id)}?token=${token}`), {
+      onMessage: (msg) => this.handleMessage(msg),
+      onState: (state, info) => this.handleSocketState(state, info),
+      onGiveUp: (reason) => this.handleGiveUp(reason),
+    }, { staleMs: Math.max(5000, this.tickMs * 12) });
+    this.socket.connect();
+    this.canvas.focus();
+  }
+
+  buildDom() {
+    this.canvas = h("canvas", {
+      testid: "game-canvas",
+      tabindex: "0",
+      role: "img",
+      "aria-label": "The kitchen as you see it. Tiles you cannot see are black.",
+    });
+    this.reconnecting = h("div", { class: "overlay", testid: "reconnecting", role: "status", hidden: true }, "Reconnecting…");
+    this.endOverlay = h("div", { class: "overlay end", role: "status", hidden: true }, "Round complete");
+    this.canvasWrap = h("div", { class: "canvas-wrap" }, this.canvas, this.reconnecting, this.endOverlay);
+    this.title = h("h1", { class: "round-title" });
+    this.tickText = h("span", { class: "tick", testid: "game-tick" }, "");
+    this.connText = h("span", { class: "conn", testid: "connection-state" }, "connecting");
+    this.ordersText = h("p", { class: "big", testid: "orders-left" }, "–");
+    this.holdingIcon = h("canvas", { width: 40, height: 40, "aria-hidden": "true" });
+    this.holdingText = h("span", { testid: "holding" }, "nothing");
+    this.subtaskText = h("p", { testid: "current-subtask" }, "none");
+    this.buttons = h("div", { class: "subtasks", role: "group", "aria-label": "Tasks" });
+    this.message = h("p", { class: "message", "aria-live": "polite" });
+    const panel = h(
+      "aside",
+      { class: "side-panel", "aria-label": "Your status and tasks" },
+      h("div", { class: "stat" }, h("h2", {}, "Orders left"), this.ordersText),
+      h("div", { class: "stat" }, h("h2", {}, "You hold"), h("p", { class: "holding" }, this.holdingIcon, this.holdingText)),
+      h("div", { class: "stat" }, h("h2", {}, "Current task"), this.subtaskText),
+      h("h2", {}, "Choose a task"),
+      this.buttons,
+      this.message,
+      h(
+        "p",
+        { class: "keys muted" },
+        h("kbd", {}, "1–9"), " task · ", h("kbd", {}, "←↑→↓"), "/", h("kbd", {}, "WASD"), " step · ",
+        h("kbd", {}, "Space"), " wait · ", h("kbd", {}, "E"), "/", h("kbd", {}, "Enter"), " use",
+      ),
+    );
+    const main = h("div", { class: "game-main" }, h("div", { class: "game-status" }, this.title, this.tickText, this.connText), this.canvasWrap);
+    this.root = h("section", { class: "game", testid: "game" }, main, panel);
+    mount(this.ctx.app, this.root);
+  }
+
+  exposeForTests() {
+    // Tests read the last frame and the tile geometry to check the FOV mask pixel by pixel.
+    window.__steakhouse = {
+      trialId: this.detail.trial_id,
+      lastFrame: null,
+      frames: 0,
+      inputsSent: 0,
+      view: this.view,
+      socketState: () => this.socket?.state,
+    };
+  }
+
+  handleMessage(msg) {
+    switch (msg.type) {
+      case "frame":
+        this.handleFrame(msg);
+        break;
+      case "trial_end":
+        this.finish();
+        break;
+      case "error":
+        this.showMessage(msg.message ?? msg.code ?? "The server refused that.");
+        break;
+      default:
+        break; // pongs and anything newer: nothing to do
+    }
+  }
+
+  handleFrame(frame) {
+    const now = performance.now();
+    if (this.lastFrame && frame.tick < this.lastFrame.tick) return; // a stale frame after a resume
+    // Slide agents over about one tick, measured from the actual arrival rate on this network.
+    if (this.lastFrameAt) {
+      const gap = now - this.lastFrameAt;
+      if (gap > 0 && gap < 4 * this.tickMs) this.tickMs = 0.8 * this.tickMs + 0.2 * gap;
+    }
+    const fresh = !this.lastFrame || frame.tick !== this.lastFrame.tick;
+    this.lastFrame = frame;
+    this.lastFrameAt = now;
+    window.__steakhouse.lastFrame = frame;
+    window.__steakhouse.frames += 1;
+    this.view.show(fromFrame(frame), Math.min(this.tickMs * 0.9, 450));
+    this.updatePanel(frame);
+    if (fresh && this.pending && this.sentTick !== frame.tick) {
+      const msg = this.pending;
+      this.pending = null;
+      this.sendInput(msg);
+    }
+    if (frame.status === "done") setTimeout(() => this.finish(), 400);
+  }
+
+  updatePanel(frame) {
+    const horizon = this.detail.horizon;
+    this.tickText.textContent = horizon ? `step ${frame.tick} of ${horizon}` : `step ${frame.tick}`;
+    this.ordersText.textContent = String(frame.orders_left ?? "–");
+    const holding = frame.human?.holding ?? null;
+    this.holdingText.textContent = objectLabel(holding);
+    const ictx = this.holdingIcon.getContext("2d");
+    ictx.clearRect(0, 0, 40, 40);
+    if (holding) drawObject(ictx, holding, 20, 20, 13, false);
+    const current = frame.human?.subtask ?? null;
+    this.subtaskText.textContent = subtaskLabel(current);
+    const names = frame.subtasks ?? [];
+    if (names.join() !== this.subtaskNames.join()) this.buildButtons(names);
+    for (const button of this.buttons.children) {
+      const active = button.dataset.name === current;
+      button.classList.toggle("current", active);
+      button.setAttribute("aria-pressed", String(active));
+    }
+  }
+
+  buildButtons(names) {
+    const hadFocus = this.buttons.contains(document.activeElement);
+    this.subtaskNames = names;
+    this.buttons.replaceChildren(
+      ...names.map((name, i) =>
+        h(
+          "button",
+          {
+            class: "subtask",
+            testid: `subtask-${name}`,
+            dataset: { name },
+            "aria-keyshortcuts": i < 9 ? String(i + 1) : null,
+            onclick: (e) => {
+              this.chooseSubtask(name);
+              // A mouse click leaves focus on the button; give it back to the game so Space
+              // and Enter mean "wait" and "use" again, not "press this button once more".
+              if (e.detail > 0) this.canvas.focus();
+            },
+          },
+          i < 9 ? h("kbd", {}, String(i + 1)) : null,
+          h("span", {}, subtaskLabel(name)),
+        ),
+      ),
+    );
+    if (hadFocus) this.buttons.querySelector("button")?.focus();
+  }
+
+  chooseSubtask(name) {
+    if (!this.subtaskNames.includes(name)) return;
+    this.sendInput({ type: "subtask", name });
+  }
+
+  interrupt(action) {
+    this.sendInput({ type: "interrupt", action });
+  }
+
+  /** One input per tick: a second one in the same tick waits for the next frame (latest wins). */
+  sendInput(msg) {
+    if (this.finished) return;
+    if (this.socket.state !== SocketState.OPEN || !this.lastFrame) {
+      this.showMessage("Not connected: that input was not sent.");
+      return;
+    }
+    if (this.sentTick === this.lastFrame.tick) {
+      this.pending = msg;
+      return;
+    }
+    if (this.socket.send(msg)) {
+      this.sentTick = this.lastFrame.tick;
+      window.__steakhouse.inputsSent += 1;
+    }
+  }
+
+  handleKey(e) {
+    if (this.finished || e.ctrlKey || e.metaKey || e.altKey) return;
+    const onButton = e.target instanceof HTMLButtonElement;
+    let action = MOVE_KEYS[e.key] ?? MOVE_CODES[e.code] ?? null;
+    if (!action && e.key === " " && !onButton) action = "stay";
+    if (!action && (e.code === "KeyE" || (e.key === "Enter" && !onButton))) action = "interact";
+    const digit = /^(?:Digit|Numpad)([1-9])$/.exec(e.code);
+    if (!action && !digit) return;
+    e.preventDefault(); // no page scrolling on arrows/space
+    // A held key repeats: one press is one input, never a stream of them.
+    if (e.repeat) return;
+    if (digit) {
+      const name = this.subtaskNames[Number(digit[1]) - 1];
+      if (name) this.chooseSubtask(name);
+      return;
+    }
+    this.interrupt(action);
+  }
+
+  handleSocketState(state, info) {
+    if (this.finished) return;
+    const down = state === SocketState.RECONNECTING;
+    this.reconnecting.hidden = !down;
+    this.root.classList.toggle("is-reconnecting", down);
+    this.connText.textContent = state === SocketState.OPEN ? "connected" : down ? "reconnecting…" : state;
+    this.connText.dataset.state = state;
+    if (state !== SocketState.OPEN) {
+      // Whatever was waiting belongs to a tick that is gone: drop it, never replay it.
+      this.pending = null;
+    }
+    if (down && info.attempt > 3) this.showMessage("The connection is slow; your round continues as soon as it is back.");
+  }
+
+  async handleGiveUp(reason) {
+    if (this.finished) return;
+    try {
+      const progress = await this.ctx.session.progress();
+      if (progress.next.step !== "trial" || progress.next.trial_id !== this.detail.trial_id) {
+        this.finish();
+        return;
+      }
+    } catch {
+      // fall through to the message
+    }
+    this.reconnecting.hidden = false;
+    this.reconnecting.replaceChildren(
+      h("p", {}, `The connection was closed: ${reason}.`),
+      h("button", { class: "primary", onclick: () => location.reload() }, "Reload to continue"),
+    );
+  }
+
+  showMessage(text) {
+    this.message.textContent = text;
+    clearTimeout(this.messageTimer);
+    this.messageTimer = setTimeout(() => {
+      this.message.textContent = "";
+    }, 4000);
+  }
+
+  finish() {
+    if (this.finished) return;
+    this.finished = true;
+    document.removeEventListener("keydown", this.onKey);
+    this.socket.close();
+    this.reconnecting.hidden = true;
+    this.endOverlay.hidden = false;
+    for (const b of this.buttons.querySelectorAll("button")) b.disabled = true;
+    setTimeout(() => {
+      this.view.destroy();
+      this.done();
+    }, END_PAUSE_MS);
+  }
+}

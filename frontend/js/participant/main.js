@@ -1,0 +1,94 @@
+// The participant's path through a study, driven by the server's `next` step, so a reload always
+// lands on the right page: entry -> consent -> instructions -> practice -> trials, each followed
+// by its questionnaire -> completion code.
+
+import { ApiError } from "../net/api.js";
+import { h, mount } from "../ui/dom.js";
+import { showConsent, showDeclined } from "./consent.js";
+import { showDone } from "./done.js";
+import { enterStudy } from "./entry.js";
+import { playTrial } from "./game.js";
+import { showInstructions, showTrialIntro } from "./instructions.js";
+import { showQuestionnaire } from "./questionnaire.js";
+
+const app = document.getElementById("app");
+const titleEl = document.getElementById("study-title");
+const progressEl = document.getElementById("progress-text");
+
+function setHeader(progress) {
+  if (progress?.study?.title) {
+    titleEl.textContent = progress.study.title;
+    document.title = progress.study.title;
+  }
+  if (!progress) {
+    progressEl.textContent = "";
+    return;
+  }
+  const total = progress.trials_total;
+  progressEl.textContent = progress.next.step === "complete" ? "Finished" : `${progress.trials_done} of ${total} rounds done`;
+}
+
+/** Progress, waiting briefly if the server has not yet recorded the end of `finishedTrial`. */
+async function progressAfter(session, finishedTrial) {
+  for (let i = 0; i < 40; i++) {
+    const progress = await session.progress();
+    if (!finishedTrial || progress.next.step !== "trial" || progress.next.trial_id !== finishedTrial) return progress;
+    await new Promise((r) => setTimeout(r, 250));
+  }
+  return session.progress();
+}
+
+function showError(err) {
+  const message = err instanceof ApiError ? err.message : String(err?.message ?? err);
+  mount(
+    app,
+    h(
+      "section",
+      { class: "card", role: "alert" },
+      h("h1", {}, "Something went wrong"),
+      h("p", {}, message),
+      h("p", {}, "Your progress is saved. Reloading the page continues where you left off."),
+      h("button", { class: "primary", onclick: () => location.reload() }, "Reload"),
+    ),
+  );
+}
+
+async function run() {
+  const ctx = { app, setHeader, session: null };
+  ctx.session = await enterStudy(ctx);
+  if (!ctx.session) return;
+  let finished = null;
+  for (;;) {
+    const progress = await progressAfter(ctx.session, finished);
+    finished = null;
+    setHeader(progress);
+    const step = progress.next.step;
+    if (step === "consent") {
+      if (await showConsent(ctx, progress)) {
+        await ctx.session.consent();
+      } else {
+        const again = await showDeclined(ctx, progress);
+        if (!again) return;
+      }
+    } else if (step === "trial") {
+      const trial = progress.trials.find((t) => t.trial_id === progress.next.trial_id);
+      if (trial.status === "pending") {
+        const first = progress.trials.every((t) => t.status === "pending");
+        if (first) await showInstructions(ctx, progress, trial);
+        else await showTrialIntro(ctx, progress, trial);
+      }
+      await playTrial(ctx, progress, trial);
+      finished = trial.trial_id;
+    } else if (step === "questionnaire") {
+      await showQuestionnaire(ctx, progress, progress.next.trial_id);
+    } else {
+      showDone(ctx, progress);
+      return;
+    }
+  }
+}
+
+run().catch((err) => {
+  console.error(err);
+  showError(err);
+});
