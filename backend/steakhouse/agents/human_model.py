@@ -3,14 +3,15 @@
 With empty hands, in order: keep chopping or washing if that was the current subtask; pick up
 meat if a grill is empty (per KB) and the robot is not holding meat; an onion if a board is empty
 and the robot holds none; a plate if a sink is empty and the robot holds none; chop an onion
-waiting on a board; wash a dirty plate in the sink; take a clean plate from the sink; otherwise
-fetch a plate. Holding something, it carries it where it goes (subtasks.CARRY), unless its KB
-says that station is taken, in which case it sets the object down on the nearest counter. It walks
+waiting on a board; wash a dirty plate in the sink; take the clean plate from the sink when a
+steak is on the grill; otherwise fetch a plate. Holding something, it carries it where it goes (subtasks.CARRY), unless its KB
+says that station is taken (or, with a clean plate, that no steak is on the grill), in which case
+it sets the object down on the nearest counter rather than block the station. It walks
 shortest paths with seeded random tie-breaks.
 
-Difference from the original, on purpose: a clean plate waiting in the sink is taken before a
-new dirty plate is fetched (the original's last rule could leave the human holding a dirty
-plate in front of a full sink).
+Difference from the original, on purpose: setting a carried object down on a counter when its
+station is known to be taken. The original's human stood in front of the station until it freed,
+which deadlocks two agents whenever a station has a single access tile.
 
 This is the environment-side human. The robot's *model* of the human (agents/belief.py) uses
 the same rules and the same perception code, but is a separate object with its own KB estimate.
@@ -50,6 +51,8 @@ def choose_subtask(
         station = _LOADS.get(holding)
         if station is not None and "empty" not in status[station]:
             return "place_on_counter"
+        if holding == tiles.CLEAN_PLATE and all(v == "empty" for v in status["grill"]):
+            return "place_on_counter"  # no steak coming: don't block the grill waiting for one
         return subtasks.CARRY[holding]
     boards_onion = any(v.startswith("onion") for v in status["board"])
     sinks_dirty = any(v.startswith("dirty") for v in status["sink"])
@@ -65,7 +68,8 @@ def choose_subtask(
         return "chop_onion"
     if sinks_dirty:
         return "wash_plate"
-    if "clean" in status["sink"]:
+    steak_coming = any(v != "empty" for v in status["grill"])
+    if "clean" in status["sink"] and steak_coming:
         return "pickup_clean_plate"
     return "pickup_plate"
 

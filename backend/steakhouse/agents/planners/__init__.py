@@ -1,0 +1,24 @@
+"""The hierarchical planners of the paper; importing this registers them."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from steakhouse.agents import registry
+from steakhouse.agents.context import Kitchen
+from steakhouse.agents.planners.config import PlannerConfig
+from steakhouse.agents.planners.hierarchical import HierarchicalPlanner, PlannerMemory
+
+
+def fov_aware(kitchen: Kitchen, params: dict[str, Any]) -> HierarchicalPlanner:
+    return HierarchicalPlanner(kitchen, PlannerConfig.from_params(params), fov_aware=True)
+
+
+def baseline(kitchen: Kitchen, params: dict[str, Any]) -> HierarchicalPlanner:
+    return HierarchicalPlanner(kitchen, PlannerConfig.from_params(params), fov_aware=False)
+
+
+registry.register("fov_aware", fov_aware)
+registry.register("baseline", baseline)
+
+__all__ = ["HierarchicalPlanner", "PlannerConfig", "PlannerMemory", "baseline", "fov_aware"]

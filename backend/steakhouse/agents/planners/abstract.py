@@ -1,0 +1,220 @@
+"""Abstract states and their heuristic value (Stages 2-3 of the paper's planner).
+
+A reached state s' is reduced to an abstract state: station statuses, orders left, what each
+agent holds, and the human's current subtask; the human's KB is assumed to align with the world
+from then on. Its value is a look-ahead over subtask completions: each agent in turn completes a
+subtask (the human: its current one first, then the greedy rule with full knowledge; the robot:
+the best first subtask found by trying each feasible one, then the greedy rule). The cost of a
+step is the fewest timesteps for the agent doing it (precomputed distances) and progress earns
+the configured rewards, discounted per timestep:
+
+    V(s') = Σ_k (γ^{t_k} R_k - c · C_k),   t_k = time the k-th subtask completes, C_k its cost.
+
+A human subtask made redundant by a stale KB (fetching meat for a grill the robot has filled)
+costs its trip and ends with the object set on a counter: that is where informing the human pays.
+Positions enter only through the first leg of each agent, so the value is cached by the abstract
+state plus both positions; the cache lives as long as the planner (one per kitchen and config).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from steakhouse.agents.context import Kitchen
+from steakhouse.agents.human_model import choose_subtask
+from steakhouse.agents.planners.config import PlannerConfig
+from steakhouse.domain import subtasks, tiles
+from steakhouse.domain.layout import NEIGHBOURS, Pos
+from steakhouse.domain.state import HUMAN, ROBOT, WorldState
+from steakhouse.perception.knowledge import board_status, grill_status, sink_status
+
+CACHE_LIMIT = 200_000
+
+
+@dataclass(slots=True)
+class _Agent:
+    pos: Pos
+    holding: str | None
+    subtask: str | None
+    free_at: int
+
+
+class AbstractValuer:
+    def __init__(self, kitchen: Kitchen, cfg: PlannerConfig) -> None:
+        self.k, self.cfg = kitchen, cfg
+        layout = kitchen.layout
+        self.access: dict[Pos, Pos] = {}
+        for t in kitchen.paths.targets:
+            for dx, dy in NEIGHBOURS:
+                p = (t[0] + dx, t[1] + dy)
+                if layout.walkable(p):
+                    self.access[t] = p
+                    break
+        self.cache: dict[tuple, float] = {}
+        self.hits = 0
+        self.evals = 0
+        r = cfg.rewards
+        self.reward = {
+            "deliver_dish": r.deliver,
+            "pickup_garnish": r.garnish,
+            "pickup_steak": r.plate_steak,
+            "wash_plate": r.wash_done,
+            "chop_onion": r.chop_done,
+            "place_meat": r.load_meat,
+            "place_onion": r.load_onion,
+            "place_plate": r.load_plate,
+            "pickup_clean_plate": r.pickup_clean_plate,
+        }
+
+    def value(self, state: WorldState, human_subtask: str | None) -> float:
+        h, r = state.agents
+        key = (state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding, human_subtask)
+        found = self.cache.get(key)
+        if found is not None:
+            self.hits += 1
+            return found
+        self.evals += 1
+        statuses = self._statuses(state.grills, state.boards, state.sinks)
+        candidates = [c for c in subtasks.available(r.holding) if self._sensible(c, statuses)]
+        best = max((self._simulate(state, human_subtask, c) for c in candidates), default=0.0)
+        if len(self.cache) >= CACHE_LIMIT:
+            self.cache.clear()
+        self.cache[key] = best
+        return best
+
+    # -- the look-ahead -------------------------------------------------------------------------
+    def _statuses(self, grills: list | tuple, boards: list | tuple, sinks: list | tuple) -> tuple[str, ...]:
+        lay = self.k.layout
+        out = [grill_status(g, lay.cook_time) for g in grills]
+        out += [board_status(b, lay.chop_time) for b in boards]
+        out += [sink_status(s, lay.wash_time) for s in sinks]
+        return tuple(out)
+
+    def _sensible(self, name: str, statuses: tuple[str, ...]) -> bool:
+        if name == "chop_onion":
+            return any(s.startswith("onion") for s in statuses)
+        if name == "wash_plate":
+            return any(s.startswith("dirty") for s in statuses)
+        if name == "pickup_clean_plate":
+            return "clean" in statuses
+        return True
+
+    def _simulate(self, state: WorldState, human_subtask: str | None, robot_first: str) -> float:
+        k, cfg, lay = self.k, self.cfg, self.k.layout
+        h, r = state.agents
+        agents = [_Agent(h.pos, h.holding, human_subtask, 0), _Agent(r.pos, r.holding, robot_first, 0)]
+        # Grill contents as absolute ready times; boards and sinks as counts.
+        ready: list[int | None] = [None if g is None else max(0, lay.cook_time - g) for g in state.grills]
+        boards, sinks = list(state.boards), list(state.sinks)
+        delivered, orders = state.delivered, state.orders
+        gamma, value = cfg.gamma, 0.0
+        completed, guard = 0, 0
+        while completed < cfg.abstract_depth and delivered < orders and guard < 4 * cfg.abstract_depth:
+            guard += 1
+            who = HUMAN if agents[HUMAN].free_at <= agents[ROBOT].free_at else ROBOT
+            a, other = agents[who], agents[1 - who]
+            t = a.free_at
+            grills_now = [None if x is None else lay.cook_time - max(0, x - t) for x in ready]
+            if a.subtask is not None and subtasks.can_start(a.subtask, a.holding):
+                name = a.subtask
+            else:
+                statuses = (*self._statuses(grills_now, boards, sinks), other.holding or "nothing")
+                name = choose_subtask(k, statuses, a.holding, other.holding or "nothing", None)
+            a.subtask = None
+            target = subtasks.target(lay, k.paths, state, _as_agent(a.pos), name)
+            if target is None:
+                a.free_at = t + 1
+                continue
+            arrive = t + k.paths.distance_from(a.pos, target) + 1
+            a.pos = self.access.get(target, a.pos)
+            gain, arrive = self._apply(name, a, arrive, target, ready, boards, sinks)
+            if gain is None:
+                # Nothing to do there yet (a steak not on the grill, garnish not chopped): wait in
+                # place until the partner's next completion, then try again.
+                a.subtask = name
+                a.free_at = max(arrive, other.free_at + 1)
+                continue
+            if name == "deliver_dish":
+                delivered += 1
+            # The paper's V = -C + R - C + R ...: costs in timesteps, rewards discounted by time.
+            value += gain * gamma**arrive - cfg.time_cost * (arrive - t)
+            a.free_at = arrive
+            completed += 1
+        return value
+
+    def _apply(
+        self, name: str, a: _Agent, arrive: int, target: Pos, ready: list[int | None], boards: list, sinks: list
+    ) -> tuple[float | None, int]:
+        """Effects of completing `name` at time `arrive`: (reward, completion time), or
+        (None, arrive) when the agent can only wait for the partner."""
+        lay = self.k.layout
+        gain = self.reward.get(name, 0.0)
+        spec = subtasks.SPECS[name]
+        idx = {tiles.GRILL: lay.positions(tiles.GRILL), tiles.BOARD: lay.positions(tiles.BOARD),
+               tiles.SINK: lay.positions(tiles.SINK)}
+        i = idx[spec.station].index(target) if spec.station in idx else -1
+        if name in ("pickup_meat", "pickup_onion", "pickup_plate"):
+            a.holding = spec.gives
+            return 0.0, arrive
+        if name == "place_on_counter":
+            a.holding = None
+            return 0.0, arrive
+        if name == "place_meat":
+            if ready[i] is None:
+                ready[i] = arrive + lay.cook_time
+                a.holding = None
+                return gain, arrive
+            return self._to_counter(a, arrive)
+        if name == "place_onion":
+            if boards[i] is None:
+                boards[i], a.holding = 0, None
+                return gain, arrive
+            return self._to_counter(a, arrive)
+        if name == "place_plate":
+            if sinks[i] is None:
+                sinks[i], a.holding = 0, None
+                return gain, arrive
+            return self._to_counter(a, arrive)
+        if name == "chop_onion":
+            if boards[i] is not None and boards[i] < lay.chop_time:
+                done = arrive + lay.chop_time - boards[i] - 1
+                boards[i] = lay.chop_time
+                return gain, done
+            return 0.0, arrive
+        if name == "wash_plate":
+            if sinks[i] is not None and sinks[i] < lay.wash_time:
+                done = arrive + lay.wash_time - sinks[i] - 1
+                sinks[i] = lay.wash_time
+                return gain, done
+            return 0.0, arrive
+        if name == "pickup_clean_plate":
+            if sinks[i] is not None and sinks[i] >= lay.wash_time:
+                sinks[i], a.holding = None, tiles.CLEAN_PLATE
+                return gain, arrive
+            return 0.0, arrive
+        if name == "pickup_steak":
+            if ready[i] is not None:
+                done = max(arrive, ready[i])  # wait at the grill for the steak
+                ready[i], a.holding = None, tiles.STEAK_PLATE
+                return gain, done
+            return None, arrive
+        if name == "pickup_garnish":
+            if boards[i] is not None and boards[i] >= lay.chop_time:
+                boards[i], a.holding = None, tiles.DISH
+                return gain, arrive
+            return None, arrive
+        if name == "deliver_dish":
+            a.holding = None
+            return gain, arrive
+        return 0.0, arrive
+
+    def _to_counter(self, a: _Agent, arrive: int) -> tuple[float, int]:
+        # The station is taken: the trip was wasted and the object goes on a nearby counter.
+        a.holding = None
+        return 0.0, arrive + 2
+
+
+def _as_agent(pos: Pos):
+    from steakhouse.domain.state import START_FACING, AgentState
+
+    return AgentState(pos, START_FACING)

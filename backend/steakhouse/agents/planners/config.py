@@ -1,0 +1,49 @@
+"""Typed, documented parameters of the hierarchical planners (fov_aware and baseline).
+
+Every field can be set from a study config's planner table or `--param key=value`; unknown
+keys are errors so a typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class Rewards(BaseModel):
+    """Task-progress rewards used by the abstract search (the paper: e.g. 10 for a washed plate,
+    100 for a delivered dish)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    deliver: float = 100.0
+    garnish: float = 20.0  # plated steak + garnish = finished dish
+    plate_steak: float = 20.0
+    wash_done: float = 10.0
+    chop_done: float = 10.0
+    load_meat: float = 10.0
+    load_onion: float = 5.0
+    load_plate: float = 5.0
+    pickup_clean_plate: float = 5.0
+
+
+class PlannerConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    n_rollouts: int = Field(4, ge=1, le=256, description="random trajectories per robot action and believed subtask")
+    rollout_depth: int = Field(4, ge=1, le=32, description="length n of each trajectory (a, a1..an-1)")
+    abstract_depth: int = Field(6, ge=1, le=40, description="subtask completions looked ahead in the abstract search")
+    gamma: float = Field(0.97, gt=0, le=1, description="discount per timestep")
+    step_cost: float = Field(0.05, ge=0, description="cost of one robot move or interact (the paper penalises every step); small against the discounting of task rewards")
+    time_cost: float = Field(1.0, ge=0, description="cost per timestep of a subtask in the abstract search (C)")
+    belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")
+    belief_floor: float = Field(0.01, gt=0, lt=0.5, description="least belief a feasible subtask keeps")
+    belief_prior_mix: float = Field(0.7, ge=0, le=1, description="weight of the feasibility prior vs motion evidence")
+    fov_degrees: float = Field(120.0, gt=0, le=360, description="the modelled human FOV (fov_aware)")
+    kb_delay: int = Field(3, ge=1, description="the modelled acknowledgement delay (fov_aware)")
+    budget_ms: float | None = Field(None, gt=0, description="per-decision wall-time budget (needs a caller clock)")
+    rewards: Rewards = Rewards()
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any] | None) -> PlannerConfig:
+        return cls.model_validate(params or {})

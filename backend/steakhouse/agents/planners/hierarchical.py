@@ -1,0 +1,172 @@
+"""The paper's hierarchical online planner (Sec. V), shared by `fov_aware` and `baseline`.
+
+Each decision:
+  0. update the modelled human KB (FOV-aware: the same FOV and kb_delay rules as the human;
+     baseline: equal to the world) and the belief over the human's subtask (agents/belief.py);
+  1. for each robot action a of the 6, roll out `n_rollouts` seeded random trajectories of length
+     `rollout_depth` under each believed subtask (rollout.py); the visit frequencies of the reached
+     states are the estimate of T(s, a, s');
+  2-3. value each reached state's abstract state by the look-ahead of abstract.py;
+  4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break.
+
+Random continuations use common random numbers: rollout r draws one continuation a1..an-1 and
+one tie-break seed, shared by all six first actions, so Q differences come from the actions and
+not from sampling noise. The work is anytime: rounds of (r, all actions) run until n_rollouts or
+the budget, and the answer uses the completed rounds (the greedy subtask step if none finished).
+
+Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
+(Kitchen) and the abstract values (AbstractValuer.cache).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from steakhouse.agents.base import Budget, Decision
+from steakhouse.agents.belief import NAMES, prior
+from steakhouse.agents.belief import feasible as feasible_subtasks
+from steakhouse.agents.belief import update as update_belief
+from steakhouse.agents.context import Kitchen
+from steakhouse.agents.context import kitchen as build_kitchen
+from steakhouse.agents.human_model import choose_subtask
+from steakhouse.agents.planners.abstract import AbstractValuer
+from steakhouse.agents.planners.config import PlannerConfig
+from steakhouse.agents.planners.rollout import rollout
+from steakhouse.domain import subtasks
+from steakhouse.domain.rules import Event
+from steakhouse.domain.state import ACTIONS, ROBOT, Action, AgentState, WorldState
+from steakhouse.perception.fov import FovConfig
+from steakhouse.perception.knowledge import KnowledgeBase
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerMemory:
+    kb: KnowledgeBase  # the robot's model of the human's KB
+    belief: tuple[float, ...]  # over belief.NAMES
+    last_human: AgentState
+    tick: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kb": self.kb.state_dict(),
+            "belief": list(self.belief),
+            "last_human": self.last_human.to_dict(),
+            "tick": self.tick,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PlannerMemory:
+        return cls(
+            KnowledgeBase.from_state_dict(d["kb"]),
+            tuple(d["belief"]),
+            AgentState.from_dict(d["last_human"]),
+            int(d["tick"]),
+        )
+
+
+class HierarchicalPlanner:
+    def __init__(self, kitchen: Kitchen, cfg: PlannerConfig, *, fov_aware: bool) -> None:
+        self.name = "fov_aware" if fov_aware else "baseline"
+        self.cfg = cfg
+        self.fov_aware = fov_aware
+        # The robot's model of the human perceives with the configured FOV and delay.
+        self.kitchen = (
+            build_kitchen(kitchen.layout, FovConfig(degrees=cfg.fov_degrees), cfg.kb_delay) if fov_aware else kitchen
+        )
+        self.valuer = AbstractValuer(self.kitchen, cfg)
+        self._robot_var = len(self.kitchen.knowledge.vars) - 1
+
+    # -- memory --------------------------------------------------------------------------------
+    def initial_memory(self, state: WorldState) -> PlannerMemory:
+        km = self.kitchen.knowledge
+        kb = km.initial(state)
+        ok = feasible_subtasks(self.kitchen, kb.values, state.human.holding)
+        return PlannerMemory(kb, tuple(prior(ok, self.cfg.belief_floor)), state.human, state.tick)
+
+    def observe(self, memory: PlannerMemory, state: WorldState, events: tuple[Event, ...]) -> PlannerMemory:
+        km = self.kitchen.knowledge
+        if state.tick == memory.tick:  # first decision of the episode: nothing new to see yet
+            return memory
+        kb = km.update(memory.kb, state, events) if self.fov_aware else km.perfect(state)
+        belief = update_belief(
+            self.kitchen,
+            np.asarray(memory.belief),
+            kb.values,
+            memory.last_human,
+            state,
+            prior_mix=self.cfg.belief_prior_mix,
+            floor=self.cfg.belief_floor,
+        )
+        return PlannerMemory(kb, tuple(belief.tolist()), state.human, state.tick)
+
+    # -- decision ------------------------------------------------------------------------------
+    def decide(
+        self,
+        state: WorldState,
+        memory: PlannerMemory,
+        events: tuple[Event, ...],
+        rng: np.random.Generator,
+        budget: Budget | None = None,
+    ) -> Decision:
+        cfg, k = self.cfg, self.kitchen
+        memory = self.observe(memory, state, events)
+        belief = np.asarray(memory.belief)
+        believed = self._believed(belief)
+        seconds = budget.seconds if budget and budget.seconds else (cfg.budget_ms / 1000 if cfg.budget_ms else None)
+        over = Budget(seconds, budget.clock if budget else None).deadline()
+        n_rounds = min(cfg.n_rollouts, budget.max_rollouts) if budget and budget.max_rollouts else cfg.n_rollouts
+        hits0, evals0 = self.valuer.hits, self.valuer.evals
+        q = np.zeros(len(ACTIONS))
+        rounds = 0
+        budget_hit = False
+        for _ in range(n_rounds):
+            cont = [ACTIONS[i] for i in rng.integers(len(ACTIONS), size=cfg.rollout_depth - 1)]
+            seed = int(rng.integers(2**32))
+            round_q = np.zeros(len(ACTIONS))
+            for ai, first in enumerate(ACTIONS):
+                for name, weight in believed:
+                    end = rollout(
+                        k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont],
+                        np.random.Generator(np.random.PCG64(seed)),
+                    )
+                    v = self.valuer.value(end.state, end.subtask)
+                    round_q[ai] += weight * (end.reward + end.discount * v)
+            q += round_q
+            rounds += 1
+            if over():
+                budget_hit = rounds < n_rounds
+                break
+        if rounds:
+            q /= rounds
+            best = np.flatnonzero(q >= q.max() - 1e-9)
+            action = ACTIONS[int(best[rng.integers(len(best))]) if len(best) > 1 else int(best[0])]
+        else:  # no round finished inside the budget: the greedy step of the robot's own subtask
+            action = self._fallback(state, memory, rng)
+        info = {
+            "belief": {NAMES[i]: round(float(p), 4) for i, p in enumerate(belief) if p >= 0.05},
+            "believed": [n for n, _ in believed],
+            "q": {a.label: round(float(v), 3) for a, v in zip(ACTIONS, q, strict=True)},
+            "rounds": rounds,
+            "rollouts": rounds * len(ACTIONS) * len(believed),
+            "abstract_evals": self.valuer.evals - evals0,
+            "cache_hits": self.valuer.hits - hits0,
+            "budget_hit": budget_hit,
+            "model_kb_gap": self.kitchen.knowledge.gap(memory.kb, state),
+        }
+        return Decision(action, memory, info)
+
+    def _believed(self, belief: np.ndarray) -> list[tuple[str, float]]:
+        idx = [i for i in np.argsort(-belief) if belief[i] >= self.cfg.belief_threshold]
+        if not idx:
+            idx = [int(np.argmax(belief))]
+        total = float(belief[idx].sum())
+        return [(NAMES[i], float(belief[i]) / total) for i in idx]
+
+    def _fallback(self, state: WorldState, memory: PlannerMemory, rng: np.random.Generator) -> Action:
+        k = self.kitchen
+        world = k.knowledge.statuses(state)
+        name = choose_subtask(k, world, state.robot.holding, state.human.holding or "nothing", None)
+        return subtasks.next_action(k.layout, k.paths, state, ROBOT, name, rng)

@@ -1,0 +1,79 @@
+"""Random exploration (Stage 1): trajectories τ = (a, a1 … an-1) of the robot with the modelled
+human following a believed subtask, its KB updating through its FOV along the way."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steakhouse.agents.context import Kitchen
+from steakhouse.agents.human_model import choose_subtask
+from steakhouse.agents.planners.config import PlannerConfig
+from steakhouse.domain import subtasks
+from steakhouse.domain.rules import Event, step
+from steakhouse.domain.state import HUMAN, Action, WorldState
+from steakhouse.perception.knowledge import KnowledgeBase
+
+
+@dataclass(frozen=True, slots=True)
+class RolloutEnd:
+    state: WorldState
+    kb: KnowledgeBase
+    subtask: str
+    reward: float  # discounted rewards and step costs collected along τ
+    discount: float  # γ^n, to discount V(s') at the end
+
+
+def event_reward(cfg: PlannerConfig, events: tuple[Event, ...]) -> float:
+    r, total = cfg.rewards, 0.0
+    for e in events:
+        if e.kind == "deliver":
+            total += r.deliver
+        elif e.kind == "garnish":
+            total += r.garnish
+        elif e.kind == "plate_steak":
+            total += r.plate_steak
+        elif e.kind == "wash_done":
+            total += r.wash_done
+        elif e.kind == "chop_done":
+            total += r.chop_done
+        elif e.kind == "load":
+            total += {"meat": r.load_meat, "onion": r.load_onion, "plate": r.load_plate}.get(e.obj or "", 0.0)
+        elif e.kind == "pickup" and e.obj == "clean_plate":
+            total += r.pickup_clean_plate
+    return total
+
+
+def rollout(
+    kitchen: Kitchen,
+    cfg: PlannerConfig,
+    state: WorldState,
+    kb: KnowledgeBase,
+    perfect_human: bool,
+    subtask: str,
+    actions: list[Action],
+    rng: np.random.Generator,
+) -> RolloutEnd:
+    layout, km = kitchen.layout, kitchen.knowledge
+    robot_var = len(km.vars) - 1
+    total, disc = 0.0, 1.0
+    for robot_action in actions:
+        human_action = subtasks.next_action(layout, kitchen.paths, state, HUMAN, subtask, rng)
+        after, events = step(layout, state, (human_action, robot_action))
+        new_kb = km.perfect(after) if perfect_human else km.update(kb, after, events)
+        total += disc * (event_reward(cfg, events) - (cfg.step_cost if robot_action != Action.STAY else 0.0))
+        disc *= cfg.gamma
+        holding = after.human.holding
+        # The modelled human keeps its intended subtask until its hands change, the subtask ends,
+        # or what it knows changes its greedy choice (this is how being seen changes its plan).
+        done = subtasks.progress(layout, state, after, HUMAN, subtask, human_action, events) != subtasks.Progress.ACTIVE
+        if done or holding != state.human.holding or not subtasks.can_start(subtask, holding):
+            subtask = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
+        elif new_kb.values != kb.values:
+            old = choose_subtask(kitchen, kb.values, holding, kb.values[robot_var], None)
+            new = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
+            if new != old:
+                subtask = new
+        state, kb = after, new_kb
+    return RolloutEnd(state, kb, subtask, total, disc)
