@@ -135,6 +135,11 @@ def finish_trial(session: Session, *, trial_id: str, status: str, metrics: Mappi
     return trial
 
 
+def trials_with_status(session: Session, *, statuses: Iterable[str]) -> list[Trial]:
+    """Trials in any of these statuses (the game loop's crash recovery finds 'running' ones)."""
+    return list(session.scalars(select(Trial).where(Trial.status.in_(list(statuses))).order_by(Trial.id)))
+
+
 def append_events(session: Session, *, trial_id: str, rows: Iterable[Mapping[str, Any]]) -> int:
     """Bulk-insert tick rows ({"tick": int, "payload": dict}); returns how many were written.
 
