@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
 
+from steakhouse.domain.layout import available_layouts
 from steakhouse.server.deps import SessionDep, StateDep, require_admin
 from steakhouse.server.schemas.admin import (
     CounterbalanceFill,
     EventPage,
     ExclusionCreate,
+    LayoutAdmin,
     ParticipantAdmin,
     StudyDetail,
     StudyPut,
@@ -120,3 +122,12 @@ def read_events(
 ) -> EventPage:
     """A trial's stored per-tick events, in tick order, a page at a time."""
     return admin_views.events_page(session, trial=_trial(session, trial_id), after_tick=after_tick, limit=limit)
+
+
+@router.get("/layouts/{name}", response_model=LayoutAdmin)
+def read_layout(name: str, state: StateDep) -> LayoutAdmin:
+    """A layout's grid and timings, for drawing a trial's full kitchen in the replay (admin only:
+    participants only ever see the FOV-masked frames). Only names from layouts/, never paths."""
+    if name not in state.layout_names:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no layout {name!r}")
+    return LayoutAdmin(**available_layouts(state.settings.layouts_dir)[name].to_dict())

@@ -126,3 +126,20 @@ class EventPage(BaseModel):
     trial_id: str
     events: list[EventPublic]
     next_after_tick: int | None = Field(description="pass as after_tick for the next page")
+
+
+class LayoutAdmin(BaseModel):
+    """A kitchen as the dashboard draws it (Layout.to_dict: the grid keeps the starts 1 and 2)."""
+
+    name: str
+    family: str
+    description: str
+    width: int
+    height: int
+    grid: list[str]
+    orders: int
+    cook_time: int
+    chop_time: int
+    wash_time: int
+    horizon: int
+    sim_set: bool
