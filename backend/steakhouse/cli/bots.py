@@ -1,0 +1,45 @@
+"""`steakhouse bots --study SLUG --n N [--base URL]`: scripted participants over the real protocol."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "bots", help="run N concurrent scripted participants against a server, entry to completion code"
+    )
+    parser.add_argument("--study", required=True, help="study slug")
+    parser.add_argument("--n", type=int, default=1, help="participants at once (default 1)")
+    parser.add_argument("--base", default="http://127.0.0.1:8000", help="server URL (default http://127.0.0.1:8000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bots' choices")
+    parser.add_argument(
+        "--interrupt-rate", type=float, default=0.02, help="chance per frame of a direct action (default 0.02)"
+    )
+    parser.add_argument("--prefix", default=None, help="recruitment id prefix (default random; same prefix resumes)")
+    parser.add_argument("--json", action="store_true", help="print the reports as JSON")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import asyncio
+
+    from steakhouse.bots.swarm import run_bots, summary_lines
+
+    if args.n < 1:
+        print("steakhouse bots: --n must be at least 1", file=sys.stderr)
+        return 2
+    if not 0 <= args.interrupt_rate <= 1:
+        print("steakhouse bots: --interrupt-rate must be in [0, 1]", file=sys.stderr)
+        return 2
+    reports = asyncio.run(
+        run_bots(args.base, args.study, args.n, seed=args.seed, interrupt_rate=args.interrupt_rate, prefix=args.prefix)
+    )
+    if args.json:
+        json.dump([r.to_dict() for r in reports], sys.stdout, indent=2)
+        print()
+    else:
+        print("\n".join(summary_lines(reports)))
+    return 0 if all(r.ok for r in reports) else 1

@@ -1,0 +1,7 @@
+"""The real-time game: per-trial tick loops over websockets (see DESIGN.md, websocket contract).
+
+Pure parts (no I/O): messages (client message validation), frames (masked participant frame and
+full admin frame), trial_runner (one trial's state machine), metrics (per-trial metrics from
+event rows), memory_codec (planner memory <-> JSON). Parts with I/O: planner_pool (worker
+processes), connection (one socket's outbox), manager (tick loops, persistence, pause/resume).
+"""

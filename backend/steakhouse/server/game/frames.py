@@ -1,0 +1,148 @@
+"""Frames: what the participant's socket and the admin live view receive each tick (pure).
+
+The participant frame is masked on the server (DESIGN.md frame contract): it lists exactly the
+tiles the human's FOV shows, with what lies on them; station state only for visible stations;
+the robot only when it stands on a visible tile. It never carries the planner's name, the
+robot's plan or belief, or anything about a tile outside the FOV. The admin frame carries the
+full truth for spectating.
+
+`object` on a tile is a string or null: counter contents ("meat", "dish", ...) or a station's
+state ("grill:cooking 4/10", "grill:ready", "board:onion 1/2", "board:garnish",
+"sink:dirty 1/2", "sink:clean"). Visible grills, boards and sinks also carry `station`, a dict
+with `kind`, `status` and progress numbers, so a client need not parse the string.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from steakhouse.domain import tiles
+from steakhouse.domain.layout import Layout, Pos
+from steakhouse.domain.state import AgentState, WorldState
+from steakhouse.domain.subtasks import available
+from steakhouse.perception.fov import FovTable
+
+_STATION_KINDS = {tiles.GRILL: "grill", tiles.BOARD: "board", tiles.SINK: "sink"}
+
+
+def station_state(layout: Layout, state: WorldState, pos: Pos) -> dict[str, Any] | None:
+    """The state of the grill, board or sink at `pos` (None for other tiles)."""
+    ch = layout.tile(pos)
+    kind = _STATION_KINDS.get(ch)
+    if kind is None:
+        return None
+    i = layout.positions(ch).index(pos)
+    if kind == "grill":
+        cooked, total = state.grills[i], layout.cook_time
+        status = "empty" if cooked is None else ("ready" if cooked >= total else "cooking")
+    elif kind == "board":
+        cooked, total = state.boards[i], layout.chop_time
+        status = "empty" if cooked is None else ("garnish" if cooked >= total else "onion")
+    else:
+        cooked, total = state.sinks[i], layout.wash_time
+        status = "empty" if cooked is None else ("clean" if cooked >= total else "dirty")
+    return {"kind": kind, "status": status, "progress": cooked, "total": total}
+
+
+def station_object(station: dict[str, Any]) -> str | None:
+    """The one-string form of a station's state for the contract's `object` field."""
+    status = station["status"]
+    if status == "empty":
+        return None
+    if status in ("cooking", "onion", "dirty"):
+        return f"{station['kind']}:{status} {station['progress']}/{station['total']}"
+    return f"{station['kind']}:{status}"
+
+
+def tile_entry(layout: Layout, state: WorldState, pos: Pos) -> dict[str, Any]:
+    entry: dict[str, Any] = {"pos": [pos[0], pos[1]], "tile": layout.tile(pos), "object": None}
+    station = station_state(layout, state, pos)
+    if station is not None:
+        entry["object"] = station_object(station)
+        entry["station"] = station
+    else:
+        entry["object"] = state.counter_at(pos)
+    return entry
+
+
+def agent_entry(agent: AgentState, subtask: str | None) -> dict[str, Any]:
+    return {"pos": list(agent.pos), "facing": list(agent.facing), "holding": agent.holding, "subtask": subtask}
+
+
+def visible_tiles(fov: FovTable, state: WorldState) -> list[Pos]:
+    """The human's FOV at this state, in reading order (row by row)."""
+    human = state.human
+    return sorted(fov.tiles(human.pos, human.facing), key=lambda p: (p[1], p[0]))
+
+
+def participant_frame(
+    layout: Layout,
+    fov: FovTable,
+    state: WorldState,
+    *,
+    human_subtask: str | None,
+    status: str,
+    ticks_left: int | None = None,
+    time_left_s: float | None = None,
+) -> dict[str, Any]:
+    """The masked frame for the participant's socket (DESIGN.md frame contract)."""
+    shown = visible_tiles(fov, state)
+    in_view = set(shown)
+    robot = state.robot
+    frame: dict[str, Any] = {
+        "type": "frame",
+        "tick": state.tick,
+        "status": status,
+        "width": layout.width,
+        "height": layout.height,
+        "human": agent_entry(state.human, human_subtask),
+        # The robot's plan is never shown: `subtask` stays null even when the robot is in view.
+        "robot": agent_entry(robot, None) if robot.pos in in_view else None,
+        "visible": [tile_entry(layout, state, p) for p in shown],
+        "orders_left": state.orders_left,
+        "delivered": state.delivered,
+        "subtasks": available(state.human.holding),
+    }
+    if ticks_left is not None:
+        frame["ticks_left"] = ticks_left
+    if time_left_s is not None:
+        frame["time_left_s"] = round(time_left_s, 1)
+    return frame
+
+
+def admin_frame(
+    layout: Layout,
+    fov: FovTable,
+    state: WorldState,
+    *,
+    trial_id: str,
+    status: str,
+    planner: str,
+    planner_effective: str,
+    human_subtask: str | None,
+    robot_subtask: str | None,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The full state for the admin live view: every tile, both agents, the participant's FOV."""
+    every = [(x, y) for y in range(layout.height) for x in range(layout.width)]
+    frame: dict[str, Any] = {
+        "type": "admin_frame",
+        "trial_id": trial_id,
+        "tick": state.tick,
+        "status": status,
+        "width": layout.width,
+        "height": layout.height,
+        "grid": list(layout.grid),
+        "planner": planner,
+        "planner_effective": planner_effective,
+        "human": agent_entry(state.human, human_subtask),
+        "robot": agent_entry(state.robot, robot_subtask),
+        "tiles": [tile_entry(layout, state, p) for p in every if layout.tile(p) != tiles.FLOOR],
+        "fov": [list(p) for p in visible_tiles(fov, state)],
+        "orders_left": state.orders_left,
+        "delivered": state.delivered,
+        "state": state.to_dict(),
+    }
+    if extra:
+        frame.update(extra)
+    return frame
