@@ -8,7 +8,8 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from steakhouse.server.routes import admin, health, pages, participants, studies, trials
+from steakhouse.server.game.manager import TrialManager
+from steakhouse.server.routes import admin, health, pages, participants, studies, trials, ws
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
 
@@ -20,9 +21,13 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.steakhouse = state or prepare(settings)
+        # The live trials (tick loops, planner workers); it pauses running trials on shutdown.
+        app.state.trials = TrialManager(app.state.steakhouse)
+        await app.state.trials.start()
         try:
             yield
         finally:
+            await app.state.trials.stop()
             app.state.steakhouse.db.dispose()
 
     app = FastAPI(
@@ -30,7 +35,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         summary="User studies of human-robot collaboration under a limited field of view",
         lifespan=lifespan,
     )
-    for module in (health, studies, participants, trials, admin, pages):
+    for module in (health, studies, participants, trials, admin, pages, ws):
         app.include_router(module.router)
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")
