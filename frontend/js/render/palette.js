@@ -47,7 +47,7 @@ export const COLORS = {
   ready: OKABE_ITO.bluishGreen,
   fovTint: "rgba(86, 180, 233, 0.22)",
   fovEdge: OKABE_ITO.blue,
-  outsideFov: "rgba(0, 0, 0, 0.5)",
+  outsideFov: "rgba(0, 0, 0, 0.38)",
 };
 
 // Grid characters (Overcooked-AI convention) -> station kind and its on-tile label.

@@ -1,0 +1,176 @@
+// Exports and analysis of a study. The downloads need the admin token in the Authorization
+// header, so they are fetched and saved as blobs rather than followed as links. While the export
+// routes are not on the server (404), the panel says so instead of offering broken buttons.
+
+import { ApiError } from "../net/api.js";
+import { h, mount } from "../ui/dom.js";
+import { adminApi } from "./auth.js";
+
+const FILES = [
+  ["trials.csv", "Trials (one row per participant × trial)"],
+  ["events.csv", "Events (one row per tick)"],
+  ["questionnaires.csv", "Questionnaire answers"],
+  ["participants.csv", "Participants"],
+  ["codebook.md", "Codebook (every column)"],
+];
+
+function num(value, digits = 3) {
+  if (value === null || value === undefined) return "–";
+  if (typeof value !== "number") return String(value);
+  return Math.abs(value) >= 1000 ? value.toFixed(0) : value.toFixed(digits);
+}
+
+function pText(p) {
+  if (p === null || p === undefined) return "–";
+  return p < 0.001 ? "< .001" : p.toFixed(3);
+}
+
+export function exportsPanel(slug) {
+  const base = `/api/admin/studies/${encodeURIComponent(slug)}/export`;
+  const status = h("p", { class: "message", role: "status" });
+  const buttons = FILES.map(([name, label]) =>
+    h(
+      "button",
+      {
+        class: "secondary",
+        testid: `export-${name.replace(".", "-")}`,
+        title: label,
+        onclick: async (e) => {
+          const button = e.currentTarget;
+          button.disabled = true;
+          status.textContent = `Downloading ${name}…`;
+          try {
+            await adminApi.download(`${base}/${name}`, `${slug}-${name}`);
+            status.textContent = "";
+          } catch (err) {
+            status.textContent = err instanceof ApiError && err.status === 404 ? `${name}: not available yet on this server.` : `${name}: ${err.message}`;
+          } finally {
+            button.disabled = false;
+          }
+        },
+      },
+      `⬇ ${name}`,
+    ),
+  );
+  const box = h("div", { class: "exports" }, buttons);
+  const section = h("section", { class: "card", testid: "exports" }, h("h2", {}, "Exports"), box, status);
+  // Probe once: the codebook is small, and a 404 means the export routes are not there yet.
+  adminApi.get(`${base}/codebook.md`).catch((err) => {
+    if (err instanceof ApiError && err.status === 404) {
+      for (const b of buttons) b.disabled = true;
+      status.textContent = "Exports are not available yet on this server.";
+      status.dataset.testid = "exports-unavailable";
+    }
+  });
+  return section;
+}
+
+function effectsTable(result) {
+  return h(
+    "table",
+    { class: "data" },
+    h("thead", {}, h("tr", {}, ["Effect", "df1", "df2", "F", "p", "ε (GG)", "p (GG)", "η²p"].map((c) => h("th", { scope: "col" }, c)))),
+    h(
+      "tbody",
+      {},
+      Object.entries(result.effects ?? {}).map(([name, e]) =>
+        h(
+          "tr",
+          {},
+          h("th", { scope: "row" }, name.replace(":", " × ")),
+          h("td", { class: "num" }, num(e.df1, 0)),
+          h("td", { class: "num" }, num(e.df2, 0)),
+          h("td", { class: "num" }, num(e.F, 2)),
+          h("td", { class: "num" }, pText(e.p)),
+          h("td", { class: "num" }, num(e.eps_gg, 3)),
+          h("td", { class: "num" }, pText(e.p_gg)),
+          h("td", { class: "num" }, num(e.np2, 3)),
+        ),
+      ),
+    ),
+  );
+}
+
+function simpleEffects(result) {
+  const rows = result.simple_effects ?? [];
+  if (!rows.length) return null;
+  return h(
+    "table",
+    { class: "data" },
+    h("caption", {}, "Simple main effects (paired t-tests)"),
+    h("thead", {}, h("tr", {}, ["Within", "Comparison", "n", "Mean diff.", "t", "df", "p (Holm)", "dz"].map((c) => h("th", { scope: "col" }, c)))),
+    h(
+      "tbody",
+      {},
+      rows.map((s) =>
+        h(
+          "tr",
+          {},
+          h("td", {}, `${s.by} = ${s.by_level}`),
+          h("td", {}, `${s.factor}: ${s.levels.join(" − ")}`),
+          h("td", { class: "num" }, String(s.n)),
+          h("td", { class: "num" }, num(s.mean_diff)),
+          h("td", { class: "num" }, num(s.t, 2)),
+          h("td", { class: "num" }, String(s.df)),
+          h("td", { class: "num" }, pText(s.p_holm ?? s.p)),
+          h("td", { class: "num" }, num(s.cohen_dz, 2)),
+        ),
+      ),
+    ),
+  );
+}
+
+function descriptives(result) {
+  const rows = result.descriptives ?? [];
+  if (!rows.length) return null;
+  return h(
+    "table",
+    { class: "data" },
+    h("caption", {}, "Cell means"),
+    h("thead", {}, h("tr", {}, ["Cell", "n", "Mean", "SD"].map((c) => h("th", { scope: "col" }, c)))),
+    h("tbody", {}, rows.map((c) => h("tr", {}, h("td", {}, Object.entries(c.levels).map(([k, v]) => `${k}=${v}`).join(", ")), h("td", { class: "num" }, String(c.n)), h("td", { class: "num" }, num(c.mean)), h("td", { class: "num" }, num(c.sd))))),
+  );
+}
+
+/** The per-DV results inside whatever envelope the route uses ({dv: result} or {results: …}). */
+function dvResults(body) {
+  const inner = body?.results ?? body?.analysis ?? body;
+  if (!inner || typeof inner !== "object") return [];
+  return Object.entries(inner).filter(([, v]) => v && typeof v === "object" && v.effects);
+}
+
+export function analysisPanel(slug) {
+  const body = h("div", {}, h("p", { class: "muted" }, "Loading the analysis…"));
+  const section = h("section", { class: "card analysis", testid: "analysis" }, h("h2", {}, "Analysis: repeated-measures ANOVA, planner × layout"), body);
+  adminApi
+    .get(`/api/admin/studies/${encodeURIComponent(slug)}/analysis`)
+    .then((result) => {
+      const dvs = dvResults(result);
+      if (!dvs.length) {
+        mount(body, h("p", {}, "No analysis results yet."), result?.message ? h("p", { class: "muted" }, result.message) : null);
+        return;
+      }
+      mount(
+        body,
+        dvs.map(([dv, r]) =>
+          h(
+            "div",
+            { dataset: { dv } },
+            h("h3", {}, `${dv.replaceAll("_", " ")} (n = ${r.n_subjects})`),
+            effectsTable(r),
+            simpleEffects(r),
+            descriptives(r),
+            (r.notes ?? []).length ? h("ul", { class: "muted" }, r.notes.map((n) => h("li", {}, n))) : null,
+          ),
+        ),
+      );
+    })
+    .catch((err) => {
+      if (err instanceof ApiError && err.status === 404 && err.message === "Not Found") {
+        mount(body, h("p", { testid: "analysis-unavailable" }, "The analysis is not available yet on this server."));
+      } else {
+        mount(body, h("p", {}, `No analysis yet: ${err.message}`));
+      }
+    });
+  return section;
+}
