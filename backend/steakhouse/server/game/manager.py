@@ -100,6 +100,8 @@ class LiveTrial:
     next_at: float = 0.0  # loop time of the next tick
     generation: int = 0  # bumped per tick-loop start, so a stale loop stops
     deadline_misses: int = 0
+    # The last tick's robot decision, for the admin live view's latency panel.
+    last_decision: dict[str, Any] = field(default_factory=dict)
 
     @property
     def trial_id(self) -> str:
@@ -494,6 +496,7 @@ class TrialManager:
         row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
         row["robot_info"] = _jsonable(row["robot_info"])
         live.rows.append({"tick": row["tick"], "payload": row})
+        live.last_decision = {k: row[k] for k in ("planner_ms", "planner_compute_ms", "deadline_miss", "fallback")}
         if not runner.over:
             self._submit(live, deadline=live.next_at + live.period - live.margin)
         if live.conn is not None:
@@ -719,6 +722,7 @@ class TrialManager:
                 "deadline_misses": live.deadline_misses,
                 "connected": live.conn is not None,
                 "tick_hz": live.runtime.tick_hz,
+                **live.last_decision,
             },
         )
 
