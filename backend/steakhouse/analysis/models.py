@@ -1,0 +1,107 @@
+"""Pydantic shapes of an analysis: what is asked (spec) and what comes back (results).
+
+These are the edge of the analysis layer: the CLI prints them as JSON and the admin API returns
+them, so their field names are the contract of DESIGN.md (`n_subjects`, `effects` keyed by
+`A`, `B`, `A:B`, each with `df1`, `df2`, `F`, `p`, `p_gg`, `eps_gg`, `np2`). Statistics that are
+undefined (no within-subject variance, an infinite F) are `None`, never NaN, so the JSON is valid.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+
+def finite(value: float) -> float | None:
+    """A statistic as JSON can carry it: a float, or None when it is NaN or infinite."""
+    as_float = float(value)
+    return as_float if math.isfinite(as_float) else None
+
+
+class AnalysisSpec(BaseModel):
+    """What to analyse: dependent variables, within-subject factors and the row filters."""
+
+    model_config = ConfigDict(frozen=True)
+
+    dvs: list[str] = Field(min_length=1, description="dependent-variable columns")
+    within: list[str] = Field(min_length=1, description="within-subject factor columns, in order")
+    subject: str = "participant_id"
+    include_practice: bool = False
+    drop_incomplete: bool = False
+    practice_column: str = "practice"
+
+    @field_validator("within")
+    @classmethod
+    def _distinct_factors(cls, within: list[str]) -> list[str]:
+        if len(set(within)) != len(within):
+            raise ValueError(f"within factors must be distinct, got {within}")
+        return within
+
+
+class EffectResult(BaseModel):
+    """One row of the repeated-measures ANOVA table."""
+
+    df1: float
+    df2: float
+    F: float | None
+    p: float | None
+    eps_gg: float | None = Field(description="Greenhouse-Geisser epsilon (1 for 2-level effects)")
+    p_gg: float | None = Field(description="p with both dfs multiplied by eps_gg")
+    np2: float | None = Field(description="partial eta squared, SS / (SS + SS_error)")
+    ng2: float | None = Field(description="generalised eta squared (all factors manipulated)")
+    SS: float
+    SS_error: float
+
+
+class SimpleEffect(BaseModel):
+    """A paired t-test between two levels of the first factor within one level of the second."""
+
+    factor: str
+    levels: tuple[str, str]
+    by: str
+    by_level: str
+    n: int
+    mean_diff: float = Field(description="mean of levels[0] minus mean of levels[1]")
+    t: float | None
+    df: int
+    p: float | None
+    p_holm: float | None = Field(description="Holm-corrected over all tests of this DV")
+    p_bonferroni: float | None
+    cohen_dz: float | None = Field(description="mean difference / sd of the differences")
+
+
+class CellStats(BaseModel):
+    """Descriptives of one design cell, over the subjects' cell means."""
+
+    levels: dict[str, str]
+    n: int
+    mean: float | None
+    sd: float | None
+
+
+class MissingCell(BaseModel):
+    levels: dict[str, str]
+    reason: str = Field(description="'no row' or 'NaN' (a row whose value is missing)")
+
+
+class DroppedSubject(BaseModel):
+    subject: str
+    missing_cells: list[MissingCell]
+
+
+class DvAnalysis(BaseModel):
+    """Everything reported for one dependent variable."""
+
+    dv: str
+    within: list[str]
+    levels: dict[str, list[str]]
+    n_subjects: int
+    rows_used: int
+    max_rows_per_cell: int
+    averaged: bool = Field(description="True when some subject had several rows in one cell")
+    dropped_subjects: list[DroppedSubject]
+    effects: dict[str, EffectResult]
+    simple_effects: list[SimpleEffect]
+    descriptives: list[CellStats]
+    notes: list[str]
