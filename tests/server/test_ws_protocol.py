@@ -167,7 +167,7 @@ def test_disconnect_pauses_and_reconnect_resumes_at_the_same_tick(ws_server: Liv
     time.sleep(0.8)
     rows = stored_events(ws_server, trial)
     assert [r["tick"] for r in rows] == list(range(len(rows)))  # no tick lost or repeated
-    pause = next(r["pause"] for r in rows if r.get("pause"))
+    pause = next(p for r in rows for p in r.get("pauses", []))
     assert pause["reason"] == "disconnect" and pause["tick"] == resumed["tick"] and pause["seconds"] >= 1.0
     detail = admin_trial(ws_server, trial)
     assert replay(resolve_layout(detail["layout"]), detail["seed"], rows).ok

@@ -95,7 +95,7 @@ class LiveTrial:
     pending: PendingDecision | None = None
     rows: list[dict[str, Any]] = field(default_factory=list)
     pause: dict[str, Any] | None = None  # the pause in progress: reason, started_at, tick
-    pause_record: dict[str, Any] | None = None  # the ended pause, for the next row
+    pause_records: list[dict[str, Any]] = field(default_factory=list)  # ended pauses, for the next row
     last_run_at: float = 0.0  # loop time the running clock was last advanced
     next_at: float = 0.0  # loop time of the next tick
     generation: int = 0  # bumped per tick-loop start, so a stale loop stops
@@ -413,7 +413,8 @@ class TrialManager:
                 else None
             )
             live.runner.pauses.append(record)
-            live.pause_record, live.pause = record, None
+            live.pause_records.append(record)
+            live.pause = None
         live.status = RUNNING
         await self._persist(live, status=RUNNING)
         if live.runner.over:  # ended (time limit) while the participant was away
@@ -489,8 +490,8 @@ class TrialManager:
         robot = runner.robot_move(result, planner_ms=planner_ms, error=error)
         human = runner.human_move()
         extra: dict[str, Any] = {}
-        if live.pause_record is not None:
-            extra["pause"], live.pause_record = live.pause_record, None
+        if live.pause_records:
+            extra["pauses"], live.pause_records = live.pause_records, []
         if robot.deadline_miss:
             live.deadline_misses += 1
         row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)

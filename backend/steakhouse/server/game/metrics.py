@@ -13,7 +13,7 @@ recompute exactly what the server stored. Definitions:
 - planner_ms_p50 / _p95: answered decisions, submit to answer; deadline_misses: decisions that
   were not answered in time (the robot made its fallback move)
 - lateness_ms_p50 / _p99 / _max: how late each tick ran against its schedule
-- pauses / paused_s: disconnect pauses (rows carrying a `pause` record)
+- pauses / paused_s: pauses (disconnects, restarts) that ended before a tick (its `pauses` list)
 """
 
 from __future__ import annotations
@@ -47,16 +47,16 @@ def as_text(value: Any) -> str | None:
     return text if text.strip() else None
 
 
-def as_mapping(value: Any) -> Mapping[str, Any] | None:
-    if isinstance(value, Mapping):
-        return value
-    if isinstance(value, str) and value.strip().startswith("{"):
+def as_records(value: Any) -> list[Mapping[str, Any]]:
+    """A list of JSON objects, given as a list or as its JSON text (a CSV cell)."""
+    if isinstance(value, str) and value.strip().startswith("["):
         try:
-            parsed = json.loads(value)
+            value = json.loads(value)
         except json.JSONDecodeError:
-            return None
-        return parsed if isinstance(parsed, Mapping) else None
-    return None
+            return []
+    if isinstance(value, list):
+        return [v for v in value if isinstance(v, Mapping)]
+    return []
 
 
 def percentile(values: list[float], q: float) -> float | None:
@@ -103,8 +103,7 @@ def trial_metrics(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         late = as_float(row.get("lateness_ms"))
         if late is not None:
             lateness.append(late)
-        pause = as_mapping(row.get("pause"))
-        if pause is not None:
+        for pause in as_records(row.get("pauses")):
             pauses += 1
             paused_s += as_float(pause.get("seconds")) or 0.0
     n = len(ordered)

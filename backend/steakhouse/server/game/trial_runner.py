@@ -345,6 +345,6 @@ class TrialRunner:
             runner.robot_subtask = named if isinstance(named, str) and named in subtasks.SPECS else None
             runner.elapsed_s = float(last.get("elapsed_s") or 0.0)
             runner.end_reason = last.get("end_reason")
-            runner.pauses = [dict(r["pause"]) for r in rows if isinstance(r.get("pause"), Mapping)]
+            runner.pauses = [dict(p) for r in rows for p in (r.get("pauses") or []) if isinstance(p, Mapping)]
             runner.memory_restored = False
         return runner
