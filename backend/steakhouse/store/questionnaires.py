@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -12,18 +12,34 @@ from steakhouse.store.models import QuestionnaireAnswer
 AnswerValue = int | float | str
 
 
-def answers_for_trial(session: Session, *, trial_id: str) -> dict[str, AnswerValue]:
+def _value(row: QuestionnaireAnswer) -> AnswerValue | None:
+    if row.value_text is not None:
+        return row.value_text
+    if row.value_number is not None:
+        number = row.value_number
+        return int(number) if float(number).is_integer() else number
+    return None
+
+
+def answers_for_trials(session: Session, *, trial_ids: Collection[str]) -> dict[str, dict[str, AnswerValue]]:
+    """trial id -> item id -> answer, for many trials in one query (trials without: absent)."""
+    if not trial_ids:
+        return {}
     rows = session.scalars(
-        select(QuestionnaireAnswer).where(QuestionnaireAnswer.trial_id == trial_id).order_by(QuestionnaireAnswer.id)
+        select(QuestionnaireAnswer)
+        .where(QuestionnaireAnswer.trial_id.in_(list(trial_ids)))
+        .order_by(QuestionnaireAnswer.id)
     )
-    answers: dict[str, AnswerValue] = {}
+    out: dict[str, dict[str, AnswerValue]] = {}
     for row in rows:
-        if row.value_text is not None:
-            answers[row.item_id] = row.value_text
-        elif row.value_number is not None:
-            number = row.value_number
-            answers[row.item_id] = int(number) if float(number).is_integer() else number
-    return answers
+        value = _value(row)
+        if value is not None:
+            out.setdefault(row.trial_id, {})[row.item_id] = value
+    return out
+
+
+def answers_for_trial(session: Session, *, trial_id: str) -> dict[str, AnswerValue]:
+    return answers_for_trials(session, trial_ids=[trial_id]).get(trial_id, {})
 
 
 def answered_trial_ids(session: Session, *, participant_id: str) -> set[str]:

@@ -14,7 +14,7 @@ from steakhouse.server.schemas.participant import (
 )
 from steakhouse.server.services import flow
 from steakhouse.server.services.catalog import config_of
-from steakhouse.server.services.trial_params import trial_runtime
+from steakhouse.server.services.trial_params import runtime_for
 from steakhouse.store import questionnaires as answer_store
 from steakhouse.store import trials as trial_store
 from steakhouse.store.models import Participant, Trial
@@ -34,8 +34,7 @@ def read_trial(
     trial_id: str, participant: CurrentParticipant, session: SessionDep, state: StateDep
 ) -> TrialDetailPublic:
     trial = _own_trial(session, trial_id, participant)
-    runtime = trial_runtime(session, trial_id=trial.id, tick_hz_override=state.settings.tick_hz)
-    assert runtime is not None
+    runtime = runtime_for(trial, tick_hz_override=state.settings.tick_hz)
     config = config_of(participant.study_version)
     items = flow.items_for(config, trial)
     answered = bool(answer_store.answers_for_trial(session, trial_id=trial.id))

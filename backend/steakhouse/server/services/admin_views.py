@@ -57,9 +57,15 @@ def study_summaries(session: Session) -> list[StudySummary]:
     return out
 
 
-def study_detail(session: Session, *, study: Study) -> StudyDetail:
+def _current(session: Session, study: Study) -> StudyVersion:
     version = study_store.current_version(session, study_id=study.id)
-    assert version is not None  # a study row is only ever created with its first version
+    if version is None:  # a study row is only ever created together with its first version
+        raise LookupError(f"study {study.slug!r} has no config version")
+    return version
+
+
+def study_detail(session: Session, *, study: Study) -> StudyDetail:
+    version = _current(session, study)
     counts = participant_store.count_by_version(session, study_id=study.id)
     config = config_of(version)
     return StudyDetail(
@@ -159,8 +165,7 @@ def participants_admin(session: Session, *, study: Study) -> list[ParticipantAdm
 
 
 def counterbalance(session: Session, *, study: Study) -> CounterbalanceFill:
-    version = study_store.current_version(session, study_id=study.id)
-    assert version is not None
+    version = _current(session, study)
     config = config_of(version)
     fill = participant_store.order_fill(session, study_id=study.id, active_since=active_cutoff(config, utcnow()))
     rows = []

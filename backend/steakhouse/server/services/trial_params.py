@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from steakhouse.server.services.catalog import config_of
 from steakhouse.store import trials as trial_store
-from steakhouse.store.models import Participant
+from steakhouse.store.models import Participant, Trial
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,8 +45,10 @@ class TrialRuntime:
 
 def trial_runtime(session: Session, *, trial_id: str, tick_hz_override: float | None = None) -> TrialRuntime | None:
     trial = trial_store.get_trial(session, trial_id=trial_id)
-    if trial is None:
-        return None
+    return None if trial is None else runtime_for(trial, tick_hz_override=tick_hz_override)
+
+
+def runtime_for(trial: Trial, *, tick_hz_override: float | None = None) -> TrialRuntime:
     participant: Participant = trial.participant
     config = config_of(participant.study_version)
     horizon, time_limit = config.horizon, config.time_limit_s
