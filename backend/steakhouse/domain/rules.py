@@ -136,6 +136,13 @@ def _interact(layout: Layout, state: WorldState, who: int, events: list[Event]) 
     return state
 
 
+def interact_outcome(layout: Layout, state: WorldState, who: int) -> str:
+    """The kind of event an interact by `who` would cause now ("bump" when nothing happens)."""
+    events: list[Event] = []
+    _interact(layout, state, who, events)
+    return events[0].kind
+
+
 def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[WorldState, tuple[Event, ...]]:
     """Advance one timestep. `actions` = (human action, robot action)."""
     events: list[Event] = []

@@ -111,9 +111,12 @@ def next_action(
     partner = state.agents[1 - who]
     options = paths.best_actions(agent, goal, blocked=partner.pos)
     if options == [Action.INTERACT]:
-        # In place but the partner wants this very tile (it faces us): half the time, step aside
-        # so a single access tile (often the grill's) cannot deadlock the two agents.
-        if partner.faced == agent.pos and rng.random() < 0.5:
+        # In place but the partner wants this very tile (it faces us), or we can only wait here
+        # while the partner is close: half the time, step aside, so a station with a single
+        # access tile cannot deadlock the two agents.
+        near = abs(partner.pos[0] - agent.pos[0]) + abs(partner.pos[1] - agent.pos[1]) <= 2
+        blocking = partner.faced == agent.pos or (near and not _would_change(layout, state, who))
+        if blocking and rng.random() < 0.5:
             moves = [a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos)]
             if moves:
                 return moves[int(rng.integers(len(moves)))]
@@ -126,6 +129,12 @@ def next_action(
     if partner.faced == dest and dest != agent.pos and rng.random() < 0.5:
         return Action.STAY
     return choice
+
+
+def _would_change(layout: Layout, state: WorldState, who: int) -> bool:
+    from steakhouse.domain.rules import interact_outcome
+
+    return interact_outcome(layout, state, who) != "bump"
 
 
 def _free(layout: Layout, pos: Pos, d: Pos, other: Pos) -> bool:

@@ -51,6 +51,7 @@ class AbstractValuer:
                     self.access[t] = p
                     break
         self.cache: dict[tuple, float] = {}
+        self.plans: dict[tuple, str] = {}
         self.hits = 0
         self.evals = 0
         r = cfg.rewards
@@ -74,13 +75,28 @@ class AbstractValuer:
             self.hits += 1
             return found
         self.evals += 1
-        statuses = self._statuses(state.grills, state.boards, state.sinks)
-        candidates = [c for c in subtasks.available(r.holding) if self._sensible(c, statuses)]
-        best = max((self._simulate(state, human_subtask, c) for c in candidates), default=0.0)
+        best, plan = self._search(state, human_subtask)
         if len(self.cache) >= CACHE_LIMIT:
             self.cache.clear()
+            self.plans.clear()
         self.cache[key] = best
+        self.plans[key] = plan
         return best
+
+    def plan(self, state: WorldState, human_subtask: str | None) -> str:
+        """The robot's best first subtask from this state (what its rollouts head for)."""
+        h, r = state.agents
+        key = (state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding, human_subtask)
+        if key not in self.plans:
+            self.value(state, human_subtask)
+        return self.plans[key]
+
+    def _search(self, state: WorldState, human_subtask: str | None) -> tuple[float, str]:
+        r = state.robot
+        statuses = self._statuses(state.grills, state.boards, state.sinks)
+        candidates = [c for c in subtasks.available(r.holding) if self._sensible(c, statuses)]
+        scored = [(self._simulate(state, human_subtask, c), c) for c in candidates]
+        return max(scored) if scored else (0.0, "place_on_counter")
 
     # -- the look-ahead -------------------------------------------------------------------------
     def _statuses(self, grills: list | tuple, boards: list | tuple, sinks: list | tuple) -> tuple[str, ...]:
@@ -89,6 +105,23 @@ class AbstractValuer:
         out += [board_status(b, lay.chop_time) for b in boards]
         out += [sink_status(s, lay.wash_time) for s in sinks]
         return tuple(out)
+
+    def _unblock(self, statuses: tuple[str, ...], holding: str | None, partner: str | None) -> str | None:
+        """The robot serves what the partner is waiting for first: an onion for a partner holding a
+        plated steak, meat for one holding a clean plate (the greedy rule alone would fetch meat
+        while the partner waits for garnish)."""
+        if holding is not None:
+            return None
+        n_g = len(self.k.layout.positions(tiles.GRILL))
+        n_b = len(self.k.layout.positions(tiles.BOARD))
+        grills, boards = statuses[:n_g], statuses[n_g : n_g + n_b]
+        if partner == tiles.STEAK_PLATE and all(b == "empty" for b in boards):
+            return "pickup_onion"
+        if partner == tiles.STEAK_PLATE and any(b.startswith("onion") for b in boards):
+            return "chop_onion"
+        if partner == tiles.CLEAN_PLATE and all(g == "empty" for g in grills):
+            return "pickup_meat"
+        return None
 
     def _sensible(self, name: str, statuses: tuple[str, ...]) -> bool:
         if name == "chop_onion":
@@ -120,6 +153,8 @@ class AbstractValuer:
             else:
                 statuses = (*self._statuses(grills_now, boards, sinks), other.holding or "nothing")
                 name = choose_subtask(k, statuses, a.holding, other.holding or "nothing", None)
+                if who == ROBOT:
+                    name = self._unblock(statuses, a.holding, other.holding) or name
             a.subtask = None
             target = subtasks.target(lay, k.paths, state, _as_agent(a.pos), name)
             if target is None:

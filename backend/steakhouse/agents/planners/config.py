@@ -32,6 +32,7 @@ class PlannerConfig(BaseModel):
 
     n_rollouts: int = Field(4, ge=1, le=256, description="random trajectories per robot action and believed subtask")
     rollout_depth: int = Field(4, ge=1, le=32, description="length n of each trajectory (a, a1..an-1)")
+    explore: float = Field(0.3, ge=0, le=1, description="chance that a continuation step is random rather than planned")
     abstract_depth: int = Field(6, ge=1, le=40, description="subtask completions looked ahead in the abstract search")
     gamma: float = Field(0.97, gt=0, le=1, description="discount per timestep")
     step_cost: float = Field(0.05, ge=0, description="cost of one robot move or interact (the paper penalises every step); small against the discounting of task rewards")

@@ -9,9 +9,11 @@ Each decision:
   2-3. value each reached state's abstract state by the look-ahead of abstract.py;
   4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break.
 
-Random continuations use common random numbers: rollout r draws one continuation a1..an-1 and
-one tie-break seed, shared by all six first actions, so Q differences come from the actions and
-not from sampling noise. The work is anytime: rounds of (r, all actions) run until n_rollouts or
+Continuations a1..an-1 explore: each step is uniformly random with probability `explore`, else
+the next step toward the robot's best subtask from the abstract search (so a trajectory keeps
+its purpose and the first action's effect is not washed out). They use common random numbers:
+round r draws one continuation and one tie-break seed, shared by all six first actions, so Q
+differences come from the actions and not from sampling noise. The work is anytime: rounds of (r, all actions) run until n_rollouts or
 the budget, and the answer uses the completed rounds (the greedy subtask step if none finished).
 
 Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
@@ -122,14 +124,20 @@ class HierarchicalPlanner:
         q = np.zeros(len(ACTIONS))
         rounds = 0
         budget_hit = False
+        plan = self.valuer.plan(state, believed[0][0])
         for _ in range(n_rounds):
-            cont = [ACTIONS[i] for i in rng.integers(len(ACTIONS), size=cfg.rollout_depth - 1)]
+            # Common random numbers: one continuation and one tie-break seed per round, shared by
+            # all first actions. Each continuation step is random with probability `explore`,
+            # otherwise the next step toward the robot's current best subtask.
+            draws = rng.integers(len(ACTIONS), size=cfg.rollout_depth - 1)
+            random_step = rng.random(cfg.rollout_depth - 1) < cfg.explore
+            cont = [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
             seed = int(rng.integers(2**32))
             round_q = np.zeros(len(ACTIONS))
             for ai, first in enumerate(ACTIONS):
                 for name, weight in believed:
                     end = rollout(
-                        k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont],
+                        k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan,
                         np.random.Generator(np.random.PCG64(seed)),
                     )
                     v = self.valuer.value(end.state, end.subtask)
@@ -154,6 +162,7 @@ class HierarchicalPlanner:
             "abstract_evals": self.valuer.evals - evals0,
             "cache_hits": self.valuer.hits - hits0,
             "budget_hit": budget_hit,
+            "robot_plan": plan,
             "model_kb_gap": self.kitchen.knowledge.gap(memory.kb, state),
         }
         return Decision(action, memory, info)

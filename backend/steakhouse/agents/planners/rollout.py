@@ -12,7 +12,7 @@ from steakhouse.agents.human_model import choose_subtask
 from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event, step
-from steakhouse.domain.state import HUMAN, Action, WorldState
+from steakhouse.domain.state import HUMAN, ROBOT, Action, WorldState
 from steakhouse.perception.knowledge import KnowledgeBase
 
 
@@ -52,13 +52,19 @@ def rollout(
     kb: KnowledgeBase,
     perfect_human: bool,
     subtask: str,
-    actions: list[Action],
+    actions: list[Action | None],
+    robot_plan: str,
     rng: np.random.Generator,
 ) -> RolloutEnd:
+    """`actions[i]` is the robot's action at step i, or None for "the next step of robot_plan"
+    (exploration mixes purposeful steps with random ones)."""
     layout, km = kitchen.layout, kitchen.knowledge
     robot_var = len(km.vars) - 1
     total, disc = 0.0, 1.0
-    for robot_action in actions:
+    for planned in actions:
+        robot_action = planned if planned is not None else subtasks.next_action(
+            layout, kitchen.paths, state, ROBOT, robot_plan, rng
+        )
         human_action = subtasks.next_action(layout, kitchen.paths, state, HUMAN, subtask, rng)
         after, events = step(layout, state, (human_action, robot_action))
         new_kb = km.perfect(after) if perfect_human else km.update(kb, after, events)
