@@ -7,6 +7,8 @@ The server calls this through `steakhouse.store.migrate`, which passes the URL i
 
 from __future__ import annotations
 
+from logging.config import fileConfig
+
 from alembic import context
 from steakhouse.server.settings import Settings
 from steakhouse.store.db import make_engine
@@ -14,6 +16,10 @@ from steakhouse.store.models import Base
 
 config = context.config
 target_metadata = Base.metadata
+
+# Run by hand (`alembic upgrade head`): log as alembic.ini says. From the server: leave its logging.
+if config.config_file_name and "database_url" not in config.attributes:
+    fileConfig(config.config_file_name, disable_existing_loggers=False)
 
 
 def database_url() -> str:

@@ -1,5 +1,7 @@
-"""Initial schema: studies and their versions, participants and tokens, trials, per-tick
-events, questionnaire answers, the admin credential.
+"""Initial schema.
+
+Studies and their config versions, participants and their tokens, trials, per-tick events,
+questionnaire answers, the admin credential.
 
 Timestamps are stored in UTC (SQLite: naive UTC; PostgreSQL: timestamptz).
 
