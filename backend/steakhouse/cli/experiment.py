@@ -1,0 +1,62 @@
+"""`steakhouse experiment paper-table [--runs N] [--seed S] [--json]`: the paper's simulation
+table (fov_aware vs baseline on the six sim-set layouts, paired by seed)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from steakhouse.cli.simulate import _emit, _positive_int, parse_param
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("experiment", help="reproduce the paper's experiments")
+    sub = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
+    t = sub.add_parser("paper-table", help="fov_aware vs baseline on the simulation set, paired by seed")
+    t.add_argument("--runs", type=_positive_int, default=10, help="episodes per layout and planner (default 10)")
+    t.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
+    t.add_argument("--workers", type=_positive_int, default=1, help="worker processes (default 1)")
+    t.add_argument("--param", action="append", type=parse_param, default=[], metavar="KEY=VALUE",
+                   help="planner parameter for both planners (repeatable)")
+    t.add_argument("--json", action="store_true", help="JSON with every episode")
+    t.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from steakhouse.domain.layout import sim_set
+    from steakhouse.sim.experiment import PLANNERS, paper_table
+    from steakhouse.sim.runner import format_table
+
+    if args.seed < 0:
+        print("steakhouse experiment: error: seed must be non-negative", file=sys.stderr)
+        return 2
+    layouts = sim_set()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(layouts) * args.runs * len(PLANNERS), file=sys.stderr, unit="episode", leave=False)
+    try:
+        table = paper_table(
+            layouts, args.runs, args.seed, params=dict(args.param), clock=time.perf_counter,
+            workers=args.workers, progress=(lambda _r: bar.update(1)) if bar is not None else None,
+        )
+    except (KeyError, ValueError) as exc:
+        print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        return _emit(json.dumps(table.to_json(), indent=2))
+    lines = [format_table(table.per_layout + table.overall), ""]
+    for metric, test in table.paired.items():
+        lines.append(
+            f"paired ({metric}, {test['n_pairs']} pairs): fov_aware {test['mean_fov_aware']:.2f} vs baseline "
+            f"{test['mean_baseline']:.2f}, mean diff {test['mean_difference']:+.2f}; fov_aware better in "
+            f"{test['fov_aware_better']}, baseline in {test['baseline_better']}, ties {test['ties']}"
+            + (f"; Wilcoxon p = {test['wilcoxon_p']:.4f}, paired t p = {test['t_p']:.4f}" if "wilcoxon_p" in test else "")
+        )
+    return _emit("\n".join(lines))
