@@ -41,9 +41,14 @@ class IncompleteSubjectsError(AnalysisInputError):
         design = " × ".join(within)
         named = "; ".join(_describe(s) for s in incomplete)
         n_complete = n_total - len(incomplete)
+        advice = (
+            f"Rerun with --drop-incomplete to analyse the {n_complete} complete subjects."
+            if n_complete >= 2
+            else f"Only {n_complete} subject(s) have every cell: check the factor columns."
+        )
         super().__init__(
             f"{dv}: {len(incomplete)} of {n_total} subjects miss at least one {design} cell: "
-            f"{named}. Rerun with --drop-incomplete to analyse the {n_complete} complete subjects."
+            f"{named}. {advice}"
         )
 
 
@@ -120,7 +125,8 @@ def _parse_numeric_column(column: pd.Series, name: str) -> pd.Series:
     lowered = text.str.lower()
     numbers = pd.to_numeric(text, errors="coerce").astype(float)
     numbers = numbers.mask(lowered.isin(_TRUE_WORDS), 1.0).mask(lowered.isin(_FALSE_WORDS), 0.0)
-    unparsed = numbers.isna() & ~lowered.isin(_BLANK)
+    blank = text.isna() | lowered.isin(_BLANK)  # pandas' own NA survives astype(str)
+    unparsed = numbers.isna() & ~blank.fillna(True).astype(bool)
     if unparsed.any():
         examples = ", ".join(repr(v) for v in text[unparsed].unique()[:5])
         raise AnalysisInputError(f"column {name!r} must be numeric; found {examples}")
