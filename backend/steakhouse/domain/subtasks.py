@@ -121,6 +121,12 @@ def next_action(
             if moves:
                 return moves[int(rng.integers(len(moves)))]
         return Action.INTERACT
+    if _stalled(paths, agent, goal, options[0], partner.pos) and rng.random() < 0.5:
+        # The partner stands on every shortest way on (often each agent on the other's path), so
+        # no move makes progress and both could wait forever: half the time, step aside instead.
+        moves = [a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos)]
+        if moves:
+            return moves[int(rng.integers(len(moves)))]
     choice = options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
     d = DIRECTIONS[choice]
     dest = (agent.pos[0] + d[0], agent.pos[1] + d[1])
@@ -135,6 +141,15 @@ def _would_change(layout: Layout, state: WorldState, who: int) -> bool:
     from steakhouse.domain.rules import interact_outcome
 
     return interact_outcome(layout, state, who) != "bump"
+
+
+def _stalled(paths: PathTables, agent: AgentState, goal: Pos, best: Action, blocked: Pos) -> bool:
+    """Even the best move leaves the distance to the goal unchanged (only the partner can cause
+    that: without it, a shortest path always has a next step)."""
+    d = DIRECTIONS[best]
+    nxt = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+    pos = nxt if paths.layout.walkable(nxt) and nxt != blocked else agent.pos
+    return paths.distance(AgentState(pos, d), goal) >= paths.distance(agent, goal)
 
 
 def _free(layout: Layout, pos: Pos, d: Pos, other: Pos) -> bool:
