@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import pytest
 from steakhouse.domain import subtasks, tiles
-from steakhouse.domain.layout import available_layouts
+from steakhouse.domain.layout import available_layouts, parse_layout
 from steakhouse.domain.paths import build_path_tables
 from steakhouse.domain.rules import step
 from steakhouse.domain.seeding import make_rng
@@ -89,3 +89,24 @@ def test_place_on_counter_uses_an_empty_counter() -> None:
     result, state, _ = run_subtask("place_on_counter", s, who=ROBOT)
     assert result is Progress.DONE and state.robot.holding is None
     assert [obj for _, obj in state.counters] == [tiles.ONION]
+
+
+def test_agents_meeting_head_on_get_past_each_other() -> None:
+    """Each stands on the other's only shortest way on (the detour costs 2 more): neither may wait
+    for the other forever."""
+    hall = parse_layout({"name": "hall", "grid": "\nXXXXXXXXX\nW1     2B\nX       X\nXXMOPDSXX\n"})
+    paths = build_path_tables(hall)
+    start = replace(
+        initial_state(hall),
+        agents=(AgentState((3, 1), (1, 0), tiles.ONION), AgentState((4, 1), (-1, 0), tiles.DIRTY_PLATE)),
+    )
+    for seed in range(20):
+        state, loaded = start, set()
+        for tick in range(60):
+            h = subtasks.next_action(hall, paths, state, HUMAN, "place_onion", make_rng(seed, "human", tick))
+            r = subtasks.next_action(hall, paths, state, ROBOT, "place_plate", make_rng(seed, "robot", tick))
+            state, events = step(hall, state, (h, r))
+            loaded |= {(e.agent, e.obj) for e in events if e.kind == "load"}
+            if len(loaded) == 2:
+                break
+        assert loaded == {(HUMAN, tiles.ONION), (ROBOT, tiles.DIRTY_PLATE)}, f"seed {seed}: stuck at {state.agents}"

@@ -9,7 +9,7 @@ import sys
 import pytest
 from steakhouse.agents.context import kitchen
 from steakhouse.agents.registry import make_policy
-from steakhouse.domain.layout import resolve_layout, sim_set
+from steakhouse.domain.layout import available_layouts, resolve_layout, sim_set
 from steakhouse.domain.state import WorldState
 from steakhouse.sim.checks import check_replay
 from steakhouse.sim.episode import run_episode, state_digest
@@ -22,7 +22,7 @@ def test_the_sim_set_is_six_layouts() -> None:
     assert len(SIM_SET) == 6
 
 
-@pytest.mark.parametrize("name", [*SIM_SET, "practice"])
+@pytest.mark.parametrize("name", sorted(available_layouts()))  # the sim set, practice, the study maps
 def test_greedy_robot_and_simulated_human_finish_every_order(name: str) -> None:
     layout = resolve_layout(name)
     k = kitchen(layout)
