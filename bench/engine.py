@@ -9,6 +9,7 @@
 - episodes/s and ticks/s: complete episodes of the simulated human with the greedy robot
   (human model, KB update and robot decision included), seeds 0..N-1, no decision timing;
 - peak RSS of the whole process at the end (resource.getrusage).
+Each figure is the best of --repeats passes, since other work on the machine only slows a pass.
 Figures depend on the machine; nothing here is asserted.
 """
 
@@ -46,25 +47,32 @@ def prep_ms(layout: Layout, repeats: int = 3) -> tuple[float, float]:
     return 1000 * min(paths), 1000 * min(fov)
 
 
-def steps_per_second(layout: Layout, steps: int, seed: int = 0) -> float:
+def steps_per_second(layout: Layout, steps: int, repeats: int, seed: int = 0) -> float:
+    """Best of `repeats` passes (on a shared machine the best pass is the least disturbed)."""
     rng = np.random.default_rng(seed)
     joint = [(ACTIONS[h], ACTIONS[r]) for h, r in rng.integers(len(ACTIONS), size=(steps, 2)).tolist()]
-    state = initial_state(layout)
-    t0 = time.perf_counter()
-    for actions in joint:
-        state, _ = step(layout, state, actions)
-    return steps / (time.perf_counter() - t0)
+    best = 0.0
+    for _ in range(repeats):
+        state = initial_state(layout)
+        t0 = time.perf_counter()
+        for actions in joint:
+            state, _ = step(layout, state, actions)
+        best = max(best, steps / (time.perf_counter() - t0))
+    return best
 
 
-def episodes_per_second(layout: Layout, episodes: int) -> tuple[float, float, float]:
-    """(episodes/s, ticks/s, mean timesteps) of greedy robot + simulated human."""
+def episodes_per_second(layout: Layout, episodes: int, repeats: int) -> tuple[float, float, float]:
+    """(episodes/s, ticks/s, mean timesteps) of greedy robot + simulated human, best pass."""
     k = kitchen(layout)
     robot = make_policy("greedy", k, {})
     run_episode(k, robot, 0, horizon=20)  # warm caches (lazy FOV sets) before timing
-    t0 = time.perf_counter()
-    ticks = sum(run_episode(k, robot, seed).timesteps for seed in range(episodes))
-    elapsed = time.perf_counter() - t0
-    return episodes / elapsed, ticks / elapsed, ticks / episodes
+    best = float("inf")
+    ticks = 0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ticks = sum(run_episode(k, robot, seed).timesteps for seed in range(episodes))
+        best = min(best, time.perf_counter() - t0)
+    return episodes / best, ticks / best, ticks / episodes
 
 
 def peak_rss_mib() -> float:
@@ -77,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=50_000, help="raw steps per layout (default 50000)")
     parser.add_argument("--episodes", type=int, default=20, help="episodes per layout (default 20)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed passes, best one kept (default 3)")
     parser.add_argument("--layout", action="append", default=None, help="layout name (default: the sim set)")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     args = parser.parse_args(argv)
@@ -84,15 +93,15 @@ def main(argv: list[str] | None = None) -> int:
 
     rows: list[dict[str, Any]] = []
     for layout in layouts:
-        paths_ms, fov_ms = prep_ms(layout)
-        eps, tps, mean_t = episodes_per_second(layout, args.episodes)
+        paths_ms, fov_ms = prep_ms(layout, args.repeats)
+        eps, tps, mean_t = episodes_per_second(layout, args.episodes, args.repeats)
         rows.append(
             {
                 "layout": layout.name,
                 "size": f"{layout.width}x{layout.height}",
                 "paths_ms": round(paths_ms, 2),
                 "fov_ms": round(fov_ms, 2),
-                "steps_per_s": round(steps_per_second(layout, args.steps)),
+                "steps_per_s": round(steps_per_second(layout, args.steps, args.repeats)),
                 "episodes_per_s": round(eps, 2),
                 "episode_ticks_per_s": round(tps),
                 "mean_timesteps": round(mean_t, 1),
