@@ -18,8 +18,11 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import json
 import logging
+import sys
+import time
 from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
@@ -48,13 +51,16 @@ from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec, build_k
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
 from steakhouse.server.services import flow
 from steakhouse.server.services.auth import authorize_trial, token_matches
+from steakhouse.server.services.catalog import config_of
 from steakhouse.server.services.trial_params import TrialRuntime, trial_runtime
 from steakhouse.server.state import AppState
 from steakhouse.sim.episode import state_digest
 from steakhouse.sim.replay import replay
+from steakhouse.store import studies as study_store
 from steakhouse.store import trials as trial_store
 from steakhouse.store.models import Participant
 from steakhouse.store.types import utcnow
+from steakhouse.study.planners import resolve_planner
 
 log = logging.getLogger(__name__)
 
@@ -96,8 +102,10 @@ class LiveTrial:
     rows: list[dict[str, Any]] = field(default_factory=list)
     pause: dict[str, Any] | None = None  # the pause in progress: reason, started_at, tick
     pause_records: list[dict[str, Any]] = field(default_factory=list)  # ended pauses, for the next row
-    last_run_at: float = 0.0  # loop time the running clock was last advanced
-    next_at: float = 0.0  # loop time of the next tick
+    # Times are time.monotonic(): uvloop's loop.time() has only millisecond resolution, and the
+    # planner workers' deadlines are on this clock too.
+    last_run_at: float = 0.0  # when the running clock was last advanced
+    next_at: float = 0.0  # when the next tick is due
     generation: int = 0  # bumped per tick-loop start, so a stale loop stops
     deadline_misses: int = 0
     # The last tick's robot decision, for the admin live view's latency panel.
@@ -129,6 +137,15 @@ def _jsonable(value: Any) -> Any:
         return json.loads(json.dumps(value, default=str))
 
 
+def tune_for_latency() -> None:
+    """Process settings for a steady tick: measured, without them a 10-trial server at 5 Hz
+    had ticks 100-230 ms late. A full garbage collection walked every object the imports made
+    (gc.freeze moves them out of the collector's way); and a database write in a worker thread
+    held the GIL for the default 5 ms switch interval each time the tick loop wanted it back."""
+    gc.freeze()
+    sys.setswitchinterval(0.001)
+
+
 class TrialManager:
     def __init__(
         self,
@@ -152,9 +169,17 @@ class TrialManager:
 
     # -- lifecycle -----------------------------------------------------------------------------
     async def start(self) -> None:
+        # Build every known study's kitchens and policies before serving (here and in each
+        # planner worker), so the first trials do not pay for it mid-game.
+        specs = await asyncio.to_thread(self._known_specs)
+        await asyncio.to_thread(lambda: [build_kitchen(spec) for spec in specs])
+        self.pool.warm = specs
         self.pool.start()
         await self.pool.ready()
+        for spec, problem in self.pool.problems().items():
+            log.error("planner %r on %s cannot start; its trials will be refused: %s", spec.planner, spec.layout, problem)
         await self._recover()
+        tune_for_latency()
         self._flusher = asyncio.create_task(self._flush_forever(), name="trial-flusher")
 
     async def stop(self) -> None:
@@ -183,6 +208,36 @@ class TrialManager:
             for conn in conns:
                 conn.close(1012, "server restart")
         self.pool.shutdown()
+
+    def _known_specs(self) -> tuple[PolicySpec, ...]:
+        specs: set[PolicySpec] = set()
+        available = self.app_state.planner_names
+        with self.db.session() as session:
+            for study in study_store.list_studies(session):
+                version = study_store.current_version(session, study_id=study.id)
+                if version is None:
+                    continue
+                config = config_of(version)
+                cells = [(c.planner, c.layout) for c in config.conditions]
+                if config.practice is not None:
+                    cells.append((config.practice.planner, config.practice.layout))
+                for planner, layout in cells:
+                    try:
+                        resolution = resolve_planner(planner, available)
+                    except ValueError:
+                        continue
+                    params = {} if resolution.substituted else config.planner_params(planner)
+                    specs.add(
+                        PolicySpec.of(
+                            layout=layout,
+                            layouts_dir=self.settings.layouts_dir,
+                            fov_degrees=config.fov_degrees,
+                            kb_delay=config.kb_delay,
+                            planner=resolution.effective,
+                            params=params,
+                        )
+                    )
+        return tuple(sorted(specs, key=lambda s: (s.layout, s.planner, s.params_json)))
 
     async def _recover(self) -> None:
         """Trials a crash left 'running' become 'paused'; every paused trial gets its grace window."""
@@ -402,7 +457,6 @@ class TrialManager:
             session.commit()
 
     async def _resume(self, live: LiveTrial) -> None:
-        loop = asyncio.get_running_loop()
         if live.pause is not None:
             ended = _now_iso()
             record = {**live.pause, "ended_at": ended}
@@ -420,7 +474,7 @@ class TrialManager:
         if live.runner.over:  # ended (time limit) while the participant was away
             await self._finish(live, DONE)
             return
-        now = loop.time()
+        now = time.monotonic()
         live.last_run_at, live.next_at = now, now + live.period
         if live.pending is not None:
             live.pending.future.cancel()
@@ -438,9 +492,8 @@ class TrialManager:
         live.grace = asyncio.create_task(self._grace(live))
 
     def _pause(self, live: LiveTrial, reason: str) -> None:
-        loop = asyncio.get_running_loop()
         live.status = PAUSED
-        live.runner.elapsed_s += max(0.0, loop.time() - live.last_run_at)
+        live.runner.elapsed_s += max(0.0, time.monotonic() - live.last_run_at)
         live.generation += 1  # a loop that wakes up sees this and stops
         if live.task is not None and not live.task.done() and live.task is not asyncio.current_task():
             live.task.cancel()  # it is asleep between ticks (its only await while running)
@@ -454,22 +507,21 @@ class TrialManager:
 
     # -- the tick loop -------------------------------------------------------------------------
     async def _loop(self, live: LiveTrial, generation: int) -> None:
-        loop = asyncio.get_running_loop()
         try:
             while live.status == RUNNING and live.generation == generation:
-                delay = live.next_at - loop.time()
+                delay = live.next_at - time.monotonic()
                 if delay > 0:
                     await asyncio.sleep(delay)
                 if live.status != RUNNING or live.generation != generation:
                     return
-                now = loop.time()
+                now = time.monotonic()
                 self._tick(live, now, max(0.0, now - live.next_at) * 1000.0)
                 if live.runner.over:
                     await self._finish(live, DONE)
                     return
                 live.next_at += live.period
-                if live.next_at < loop.time():  # behind schedule: never burst to catch up
-                    live.next_at = loop.time()
+                if live.next_at < time.monotonic():  # behind schedule: never burst to catch up
+                    live.next_at = time.monotonic()
         except asyncio.CancelledError:
             raise
         except Exception:
@@ -505,15 +557,14 @@ class TrialManager:
         self._broadcast_admin(live, lateness_ms=lateness_ms)
 
     def _submit(self, live: LiveTrial, deadline: float | None = None) -> None:
-        loop = asyncio.get_running_loop()
         request = live.runner.decision_request()
         if deadline is None:
             deadline = live.next_at - live.margin
         future = self.pool.submit(live.spec, request, live.spec.budget_seconds(), deadline)
-        pending = PendingDecision(future=future, tick=request.tick, submitted=loop.time())
+        pending = PendingDecision(future=future, tick=request.tick, submitted=time.monotonic())
 
         def answered(_: asyncio.Future[DecisionResult | None], p: PendingDecision = pending) -> None:
-            p.answered = loop.time()
+            p.answered = time.monotonic()
 
         future.add_done_callback(answered)
         live.pending = pending

@@ -18,6 +18,7 @@ import json
 import logging
 import multiprocessing
 import os
+import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -82,10 +83,16 @@ class PolicySpec:
         return None
 
 
+_BUILD_LOCK = threading.Lock()
+
+
 def build_kitchen(spec: PolicySpec) -> Kitchen:
+    """The trial's kitchen (cached). Serialised: trials starting together in worker threads
+    would otherwise each build the same tables at once, holding the GIL the tick loop needs."""
     layout = resolve_layout(spec.layout, Path(spec.layouts_dir) if spec.layouts_dir else None)
-    # kb_delay 0 means "acknowledge at once"; the KB model counts ticks in view, so 1 is that.
-    return kitchen(layout, FovConfig(degrees=spec.fov_degrees), max(1, spec.kb_delay))
+    with _BUILD_LOCK:
+        # kb_delay 0 means "acknowledge at once"; the KB model counts ticks in view, so 1 is that.
+        return kitchen(layout, FovConfig(degrees=spec.fov_degrees), max(1, spec.kb_delay))
 
 
 @cache
@@ -124,11 +131,20 @@ def decide(
     return DecisionResult(request.tick, decision.action, decision.memory, dict(decision.info), elapsed_ms)
 
 
-def _prepare(spec: PolicySpec) -> None:
-    """Build (and cache) the policy in a worker; the short sleep spreads the calls of one
-    `prepare` over the workers instead of letting one idle worker take them all."""
-    _policy(spec)
+def _prepare(spec: PolicySpec) -> str | None:
+    """Build (and cache) the policy in a worker: None, or why the planner cannot start. The
+    short sleep spreads one `prepare`'s calls over the workers instead of one idle worker
+    taking them all."""
+    try:
+        _policy(spec)
+    except Exception as exc:
+        return f"{type(exc).__name__}: {exc}"
     time.sleep(0.02)
+    return None
+
+
+class PlannerConfigError(ValueError):
+    pass
 
 
 def default_workers() -> int:
@@ -140,7 +156,8 @@ class PlannerPool:
 
     def __init__(self, workers: int | None = None, warm: tuple[PolicySpec, ...] = ()) -> None:
         self.workers = workers or default_workers()
-        self._warm = warm
+        self.warm = warm  # built by every worker when it starts (set before start())
+        self._checked: dict[PolicySpec, str | None] = {}  # spec -> why it cannot start, or None
         self._executor: ProcessPoolExecutor | None = None
         self.restarts = 0
 
@@ -149,7 +166,7 @@ class PlannerPool:
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
             initializer=_warm,
-            initargs=(self._warm,),
+            initargs=(self.warm,),
         )
 
     def start(self) -> None:
@@ -157,21 +174,35 @@ class PlannerPool:
             self._executor = self._make()
 
     async def ready(self) -> None:
-        """Wait until every worker has started (and warmed its kitchens)."""
+        """Wait until every worker has started and built the warm specs (checking each)."""
         self.start()
         assert self._executor is not None
         loop = asyncio.get_running_loop()
         await asyncio.gather(
             *(loop.run_in_executor(self._executor, time.sleep, 0.05) for _ in range(self.workers))
         )
+        for spec in self.warm:
+            self._checked[spec] = await loop.run_in_executor(self._executor, _prepare, spec)
+
+    def problems(self) -> dict[PolicySpec, str]:
+        """Specs checked so far whose planner cannot start, and why."""
+        return {spec: problem for spec, problem in self._checked.items() if problem}
 
     async def prepare(self, spec: PolicySpec) -> None:
-        """Build the trial's kitchen and policy in every worker before its first tick, so the
-        first decisions are not late; raises what the planner factory raises (a bad config)."""
-        self.start()
-        assert self._executor is not None
-        loop = asyncio.get_running_loop()
-        await asyncio.gather(*(loop.run_in_executor(self._executor, _prepare, spec) for _ in range(self.workers)))
+        """Make sure the trial's policy is built in every worker before its first tick, so the
+        first decisions are not late. Raises PlannerConfigError when the planner cannot start
+        (e.g. parameters it does not take)."""
+        if spec not in self._checked:
+            self.start()
+            assert self._executor is not None
+            loop = asyncio.get_running_loop()
+            answers = await asyncio.gather(
+                *(loop.run_in_executor(self._executor, _prepare, spec) for _ in range(self.workers))
+            )
+            self._checked[spec] = next((a for a in answers if a), None)
+        problem = self._checked[spec]
+        if problem:
+            raise PlannerConfigError(problem)
 
     def submit(
         self, spec: PolicySpec, request: DecisionRequest, budget_s: float | None, deadline: float
