@@ -149,11 +149,12 @@ export class ReconnectingSocket {
     return true;
   }
 
-  close() {
+  /** Close for good (browsers may only send 1000 or 3000-4999). */
+  close(code = 1000, reason = "done") {
     this.closedByUs = true;
     clearTimeout(this.timer);
     this.stopPing();
-    if (this.ws) this.ws.close(1000, "done");
+    if (this.ws) this.ws.close(code, reason);
     else this.setState(SocketState.CLOSED);
   }
 

@@ -36,6 +36,11 @@ class Game {
     this.subtaskNames = [];
     this.finished = false;
     this.onKey = (e) => this.handleKey(e);
+    // Leaving or reloading the page: say so at once, so the server pauses the trial before the
+    // reloaded page connects. (Chromium closes a dying page's socket only after the next page
+    // has loaded, by which time the trial would have run on unseen for a few ticks.) This page
+    // never cancels an unload, so beforeunload always means the page is going.
+    this.onLeave = () => this.socket?.close(1000, "page closed");
   }
 
   start() {
@@ -46,6 +51,8 @@ class Game {
     this.title.textContent = this.detail.practice ? "Practice round" : `Round ${number} of ${measured.length}`;
     this.exposeForTests();
     document.addEventListener("keydown", this.onKey);
+    window.addEventListener("beforeunload", this.onLeave);
+    window.addEventListener("pagehide", this.onLeave);
     const token = encodeURIComponent(this.ctx.session.token);
     this.socket = new ReconnectingSocket(wsUrl(`/ws/trials/${encodeURIComponent(this.detail.trial_id)}?token=${token}`), {
       onMessage: (msg) => this.handleMessage(msg),
@@ -100,6 +107,7 @@ class Game {
     // Tests read the last frame and the tile geometry to check the FOV mask pixel by pixel.
     window.__steakhouse = {
       trialId: this.detail.trial_id,
+      firstFrame: null, // the first frame of this page load (a resume starts here)
       lastFrame: null,
       frames: 0,
       inputsSent: 0,
@@ -136,6 +144,7 @@ class Game {
     this.lastFrame = frame;
     this.lastFrameAt = now;
     window.__steakhouse.lastFrame = frame;
+    window.__steakhouse.firstFrame ??= frame;
     window.__steakhouse.frames += 1;
     this.view.show(fromFrame(frame), Math.min(this.tickMs * 0.9, 450));
     this.updatePanel(frame);
@@ -283,6 +292,8 @@ class Game {
     if (this.finished) return;
     this.finished = true;
     document.removeEventListener("keydown", this.onKey);
+    window.removeEventListener("beforeunload", this.onLeave);
+    window.removeEventListener("pagehide", this.onLeave);
     this.socket.close();
     this.reconnecting.hidden = true;
     this.endOverlay.hidden = false;

@@ -1,0 +1,122 @@
+"""Browser tests: a real `steakhouse serve` and real headless Chromium (Playwright, sync API).
+
+`e2e_server` runs a short study `e2e` (practice + one fov_aware trial, one questionnaire) at
+25 Hz on a fresh SQLite database, once per test module. `browser` is one Chromium per session
+(/usr/bin/chromium; `playwright install` is not used). Without Chromium the tests skip, unless
+STEAKHOUSE_REQUIRE_BROWSER=1 (CI), where they fail. Screenshots go to test-artifacts/e2e/.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from tests.utils.server import LiveServer, live_server
+
+CHROMIUM = Path(os.environ.get("STEAKHOUSE_CHROMIUM", "/usr/bin/chromium"))
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+TICK_HZ = 25.0
+E2E_STUDY = """
+slug = "e2e"
+title = "Steakhouse end-to-end test"
+tick_hz = 4.0
+fov_degrees = 120
+kb_delay = 3
+horizon = 300
+disconnect_grace_s = 60
+consent = "You are taking part in an automated browser test of the Steakhouse platform."
+instructions = "Pick tasks with the buttons; the robot helps. You only see what is in front of you."
+
+[practice]
+layout = "practice"
+planner = "greedy"
+horizon = 90
+
+[factors]
+planner = ["fov_aware"]
+layout = ["u_shaped_1"]
+
+[questionnaire]
+preset = "none"
+
+[[questionnaire.items]]
+id = "teamwork"
+prompt = "The robot was a good teammate."
+min = 1
+max = 5
+anchors = ["Not at all", "Very much"]
+
+[[questionnaire.items]]
+id = "comment"
+prompt = "Anything else?"
+kind = "text"
+required = false
+
+[completion]
+code = "E2E-COMPLETE-42"
+"""
+COMPLETION_CODE = "E2E-COMPLETE-42"
+
+
+def _require_chromium() -> None:
+    if CHROMIUM.exists():
+        return
+    message = f"headless Chromium not found at {CHROMIUM}"
+    if os.environ.get("STEAKHOUSE_REQUIRE_BROWSER") == "1":
+        pytest.fail(f"{message} (STEAKHOUSE_REQUIRE_BROWSER=1)")
+    pytest.skip(message)
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[object]:
+    _require_chromium()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        chromium = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        try:
+            yield chromium
+        finally:
+            chromium.close()
+
+
+@pytest.fixture(scope="module")
+def e2e_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    _require_chromium()  # no point starting a server the tests cannot use
+    root = tmp_path_factory.mktemp("e2e")
+    studies = root / "studies"
+    studies.mkdir()
+    (studies / "e2e.toml").write_text(E2E_STUDY, encoding="utf-8")
+    with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
+        yield server
+
+
+@pytest.fixture
+def page(browser: object) -> Iterator[object]:
+    """A fresh browser context at 1280x720 (the smallest size the study supports)."""
+    context = browser.new_context(viewport={"width": 1280, "height": 720})  # type: ignore[attr-defined]
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.js_errors = errors  # type: ignore[attr-defined]
+    try:
+        yield page
+    finally:
+        context.close()
+
+
+@pytest.fixture(scope="session")
+def shots(artifacts_dir: Path) -> Path:
+    path = artifacts_dir / "e2e"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
