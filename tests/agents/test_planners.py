@@ -286,9 +286,9 @@ def test_belief_resets_to_prior_when_the_hands_change() -> None:
     b = update_belief(K, peaked / peaked.sum(), kb, AgentState((7, 4), (1, 0)), after, prior_mix=0.7, floor=0.01)
     expected = prior(feasible(K, kb, tiles.MEAT), 0.01)
     np.testing.assert_allclose(b, expected)
-    # Holding meat with an empty grill: place it, or set it down; nothing empty-handed.
-    assert b[index("place_meat")] > 0.4 and b[index("place_on_counter")] > 0.4
-    assert b[index("pickup_onion")] < 1e-5
+    # Holding meat with an empty grill: carrying it there is the likeliest; nothing empty-handed.
+    assert int(np.argmax(b)) == index("place_meat")
+    assert b[index("pickup_onion")] < 1e-5 and b[index("pickup_meat")] < 1e-5
 
 
 def test_planner_belief_follows_the_human() -> None:
