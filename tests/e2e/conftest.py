@@ -1,7 +1,7 @@
 """Browser tests: a real `steakhouse serve` and real headless Chromium (Playwright, sync API).
 
-`e2e_server` runs a short study `e2e` (practice + one fov_aware trial, one questionnaire) at
-25 Hz on a fresh SQLite database, once per test module. `browser` is one Chromium per session
+`e2e_server` runs a short study `e2e` (practice + one fov_aware trial, one questionnaire) and a
+long one-trial study `e2enet` at 25 Hz on a fresh SQLite database, once per test module. `browser` is one Chromium per session
 (/usr/bin/chromium; `playwright install` is not used). Without Chromium the tests skip, unless
 STEAKHOUSE_REQUIRE_BROWSER=1 (CI), where they fail. Screenshots go to test-artifacts/e2e/.
 """
@@ -66,6 +66,26 @@ required = false
 code = "E2E-COMPLETE-42"
 """
 COMPLETION_CODE = "E2E-COMPLETE-42"
+# For the network tests: one long trial (80 s at 25 Hz), so an outage of several seconds is
+# still in the middle of it. (The server plays on while the socket looks alive.)
+E2E_NET_STUDY = """
+slug = "e2enet"
+title = "Steakhouse network test"
+horizon = 2000
+disconnect_grace_s = 60
+consent = "Network test."
+instructions = "Network test."
+
+[factors]
+planner = ["greedy"]
+layout = ["island_1"]
+
+[questionnaire]
+preset = "none"
+
+[completion]
+code = "E2E-NET-DONE"
+"""
 
 
 def _require_chromium() -> None:
@@ -97,6 +117,7 @@ def e2e_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]
     studies = root / "studies"
     studies.mkdir()
     (studies / "e2e.toml").write_text(E2E_STUDY, encoding="utf-8")
+    (studies / "e2enet.toml").write_text(E2E_NET_STUDY, encoding="utf-8")
     with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
         yield server
 

@@ -117,7 +117,15 @@ def test_participant_does_the_study_and_the_researcher_replays_it(
     assert len(hidden) > 10 and len(visible) > 3
     page.screenshot(path=str(shots / "game.png"))
     _watch_live(browser, server, trial_id, shots)
-    real = play_trial_by_clicking(page)
+    best: list[int] = []
+
+    def picture(frame: dict[str, Any]) -> None:
+        # For the README: the first moment with the robot in view and something in hand.
+        if not best and frame["robot"] and frame["human"]["holding"] and frame["status"] == "running":
+            best.append(frame["tick"])
+            page.screenshot(path=str(shots / "game.png"))
+
+    real = play_trial_by_clicking(page, during=picture)
     assert real.clicks and real.ticks[-1] > frame["tick"]
     assert canvas_frame["width"] > 0
 
@@ -143,10 +151,12 @@ def test_participant_does_the_study_and_the_researcher_replays_it(
     assert measured["questionnaire"] == {"teamwork": 4, "comment": "Browser test =1+1"}
     events = _events(server, trial_id)
     assert [e["tick"] for e in events] == list(range(len(events)))
+    assert events[-1]["done"] and measured["metrics"]["timesteps"] == len(events)
     assert sum(1 for e in events if e["subtask_picked"]) >= 1
 
     # The researcher: logs in, sees the participant done, opens the replay and steps through.
     admin = page.context.new_page()
+    admin.set_viewport_size({"width": 1280, "height": 860})
     _admin_login(admin, server)
     admin.get_by_test_id("study-e2e").click()
     row = admin.locator(f"tr[data-participant='{record['participant_id']}']")
@@ -170,6 +180,7 @@ def test_participant_does_the_study_and_the_researcher_replays_it(
     admin.get_by_test_id("replay-scrubber").fill(str(middle))
     assert admin.evaluate("() => window.__steakhouse.replay.tick") == events[middle - 1]["tick"]
     expect(admin.get_by_test_id("kb-table")).to_be_visible()
+    admin.evaluate("() => window.scrollTo(0, 0)")
     admin.screenshot(path=str(shots / "replay.png"))
     admin.get_by_test_id("replay-speed").select_option("8")
     admin.get_by_test_id("replay-play").click()
@@ -230,4 +241,44 @@ def test_reload_mid_trial_resumes_the_same_trial_at_the_same_tick(
     state_at_resume = events[resumed["tick"] - 1]["state"]
     assert state_at_resume["agents"][0]["pos"] == resumed["human"]["pos"]
     assert after["tick"] > resumed["tick"]
+    assert page.js_errors == []  # type: ignore[attr-defined]
+
+
+def test_network_outage_shows_it_and_resumes_the_same_trial_without_stray_inputs(
+    e2e_server: LiveServer, page: Page, shots: Path
+) -> None:
+    server = e2e_server
+    page.goto(f"{server.base_url}/study/e2enet?PROLIFIC_PID=e2e-net-{secrets.token_hex(4)}")
+    page.get_by_test_id("consent-accept").click()
+    page.get_by_test_id("start-trial").click()
+    before = wait_for_game(page, min_tick=10)
+    trial_id = page.evaluate("() => window.__steakhouse.trialId")
+    overlay = page.get_by_test_id("reconnecting")
+    expect(overlay).to_be_hidden()
+
+    # The network goes away: the page says so, and inputs typed meanwhile are not sent (the
+    # browser would otherwise hold them and deliver them late, on a stale view).
+    page.context.set_offline(True)
+    expect(overlay).to_be_visible(timeout=10_000)
+    page.screenshot(path=str(shots / "reconnecting.png"))
+    page.get_by_test_id("game-canvas").focus()
+    for key in ("ArrowLeft", "e", "1", " "):
+        page.keyboard.press(key)
+    assert page.evaluate("() => window.__steakhouse.inputsSent") == 0
+    # Long enough for the client to give the dead socket up and retry (with backoff).
+    expect(page.get_by_test_id("connection-state")).to_have_text("reconnecting…", timeout=15_000)
+
+    page.context.set_offline(False)
+    expect(overlay).to_be_hidden(timeout=20_000)
+    expect(page.get_by_test_id("connection-state")).to_have_text("connected")
+    after = wait_for_game(page, min_tick=before["tick"] + 5)
+    assert page.evaluate("() => window.__steakhouse.trialId") == trial_id
+    assert page.evaluate("() => window.__steakhouse.inputsSent") == 0, "an input from the outage was sent"
+
+    # Playable again: one key, one input, and the server acts on it.
+    page.keyboard.press("1")
+    page.wait_for_function(f"() => window.__steakhouse.lastFrame.human.subtask === '{after['subtasks'][0]}'")
+    assert page.evaluate("() => window.__steakhouse.inputsSent") == 1
+    ticks = [e["tick"] for e in _events(server, trial_id)]
+    assert ticks == list(range(len(ticks)))
     assert page.js_errors == []  # type: ignore[attr-defined]

@@ -35,6 +35,7 @@ class Game {
     this.pending = null; // the latest input typed after that, sent with the next frame
     this.subtaskNames = [];
     this.finished = false;
+    this.stalled = false;
     this.onKey = (e) => this.handleKey(e);
     // Leaving or reloading the page: say so at once, so the server pauses the trial before the
     // reloaded page connects. (Chromium closes a dying page's socket only after the next page
@@ -61,6 +62,24 @@ class Game {
     }, { staleMs: Math.max(5000, this.tickMs * 12) });
     this.socket.connect();
     this.canvas.focus();
+    this.watchdog = setInterval(() => this.checkStall(), 250);
+  }
+
+  /**
+   * Frames stopped arriving although the socket looks open (a flaky network holds them back):
+   * show it, and refuse inputs until frames flow again, since the browser would otherwise
+   * buffer them and deliver them late. After staleMs the socket reconnects by itself.
+   */
+  checkStall() {
+    if (this.finished || !this.lastFrameAt || this.socket.state !== SocketState.OPEN) return;
+    const stalled = performance.now() - this.lastFrameAt > Math.max(1500, this.tickMs * 6);
+    if (stalled === this.stalled) return;
+    this.stalled = stalled;
+    this.reconnecting.hidden = !stalled;
+    this.reconnecting.textContent = stalled ? "Connection slow… waiting for the game" : "Reconnecting…";
+    this.root.classList.toggle("is-reconnecting", stalled);
+    this.connText.textContent = stalled ? "slow connection" : "connected";
+    this.connText.dataset.state = stalled ? "reconnecting" : SocketState.OPEN;
   }
 
   buildDom() {
@@ -143,6 +162,7 @@ class Game {
     const fresh = !this.lastFrame || frame.tick !== this.lastFrame.tick;
     this.lastFrame = frame;
     this.lastFrameAt = now;
+    this.checkStall();
     window.__steakhouse.lastFrame = frame;
     window.__steakhouse.firstFrame ??= frame;
     window.__steakhouse.frames += 1;
@@ -215,7 +235,7 @@ class Game {
   /** One input per tick: a second one in the same tick waits for the next frame (latest wins). */
   sendInput(msg) {
     if (this.finished) return;
-    if (this.socket.state !== SocketState.OPEN || !this.lastFrame) {
+    if (this.socket.state !== SocketState.OPEN || !this.lastFrame || this.stalled) {
       this.showMessage("Not connected: that input was not sent.");
       return;
     }
@@ -251,7 +271,11 @@ class Game {
   handleSocketState(state, info) {
     if (this.finished) return;
     const down = state === SocketState.RECONNECTING;
+    this.stalled = false;
+    // A fresh connection gets a frame at once; do not call it stalled before that.
+    if (state === SocketState.OPEN && this.lastFrameAt) this.lastFrameAt = performance.now();
     this.reconnecting.hidden = !down;
+    this.reconnecting.textContent = "Reconnecting…";
     this.root.classList.toggle("is-reconnecting", down);
     this.connText.textContent = state === SocketState.OPEN ? "connected" : down ? "reconnecting…" : state;
     this.connText.dataset.state = state;
@@ -291,6 +315,7 @@ class Game {
   finish() {
     if (this.finished) return;
     this.finished = true;
+    clearInterval(this.watchdog);
     document.removeEventListener("keydown", this.onKey);
     window.removeEventListener("beforeunload", this.onLeave);
     window.removeEventListener("pagehide", this.onLeave);
