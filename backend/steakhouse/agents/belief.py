@@ -39,9 +39,24 @@ def feasible(kitchen: Kitchen, kb_values: tuple[str, ...], holding: str | None) 
             ok[i] = any(v.startswith("dirty") for v in status["sink"])
         elif name == "pickup_clean_plate":
             ok[i] = "clean" in status["sink"]
+        elif name == "place_on_counter":
+            # Setting something down is what the human model does only when the carried object's
+            # station is known to be taken (or, with a clean plate, no steak is on the grill).
+            ok[i] = _station_taken(holding, status)
         else:
             ok[i] = True  # pickup_plate (the fallback) and every carry subtask
     return ok
+
+
+_LOADS = {"meat": "grill", "onion": "board", "plate": "sink"}
+
+
+def _station_taken(holding: str | None, status: dict[str, list[str]]) -> bool:
+    if holding in _LOADS:
+        return "empty" not in status[_LOADS[holding]]
+    if holding == "clean_plate":
+        return all(v == "empty" for v in status["grill"])
+    return False
 
 
 def prior(ok: np.ndarray, floor: float) -> np.ndarray:

@@ -8,7 +8,11 @@ the best first subtask found by trying each feasible one, then the greedy rule).
 step is the fewest timesteps for the agent doing it (precomputed distances) and progress earns
 the configured rewards, discounted per timestep:
 
-    V(s') = Σ_k (γ^{t_k} R_k - c · C_k),   t_k = time the k-th subtask completes, C_k its cost.
+    V(s') = Σ_k (γ^{t_k} R_k - c · C_k),   t_k = time the k-th subtask completes, C_k its cost,
+
+over the completions within `abstract_horizon` timesteps (at most `abstract_depth` of them); a
+fixed time window keeps values comparable between states (a window of k completions would make
+a state that spends one on setting a plate down look better).
 
 A human subtask made redundant by a stale KB (fetching meat for a grill the robot has filled)
 costs its trip and ends with the object set on a counter: that is where informing the human pays.
@@ -140,13 +144,15 @@ class AbstractValuer:
         ready: list[int | None] = [None if g is None else max(0, lay.cook_time - g) for g in state.grills]
         boards, sinks = list(state.boards), list(state.sinks)
         delivered, orders = state.delivered, state.orders
-        gamma, value = cfg.gamma, 0.0
+        gamma, value, horizon = cfg.gamma, 0.0, cfg.abstract_horizon
         completed, guard = 0, 0
         while completed < cfg.abstract_depth and delivered < orders and guard < 4 * cfg.abstract_depth:
             guard += 1
             who = HUMAN if agents[HUMAN].free_at <= agents[ROBOT].free_at else ROBOT
             a, other = agents[who], agents[1 - who]
             t = a.free_at
+            if t >= horizon:
+                break
             grills_now = [None if x is None else lay.cook_time - max(0, x - t) for x in ready]
             if a.subtask is not None and subtasks.can_start(a.subtask, a.holding):
                 name = a.subtask
@@ -172,7 +178,10 @@ class AbstractValuer:
             if name == "deliver_dish":
                 delivered += 1
             # The paper's V = -C + R - C + R ...: costs in timesteps, rewards discounted by time.
-            value += gain * gamma**arrive - cfg.time_cost * (arrive - t)
+            # Every state is judged over the same time window, so doing less never looks better.
+            if arrive <= horizon:
+                value += gain * gamma**arrive
+            value -= cfg.time_cost * (min(arrive, horizon) - t)
             a.free_at = arrive
             completed += 1
         return value

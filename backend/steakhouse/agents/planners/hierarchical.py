@@ -14,7 +14,8 @@ the next step toward the robot's best subtask from the abstract search (so a tra
 its purpose and the first action's effect is not washed out). They use common random numbers:
 round r draws one continuation and one tie-break seed, shared by all six first actions, so Q
 differences come from the actions and not from sampling noise. The work is anytime: rounds of (r, all actions) run until n_rollouts or
-the budget, and the answer uses the completed rounds (the greedy subtask step if none finished).
+the budget, and the answer uses the completed rounds (the plan's next step if none finished).
+The robot follows its plan's next step unless another action's Q is higher by `plan_margin`.
 
 Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
 (Kitchen) and the abstract values (AbstractValuer.cache).
@@ -33,13 +34,12 @@ from steakhouse.agents.belief import feasible as feasible_subtasks
 from steakhouse.agents.belief import update as update_belief
 from steakhouse.agents.context import Kitchen
 from steakhouse.agents.context import kitchen as build_kitchen
-from steakhouse.agents.human_model import choose_subtask
 from steakhouse.agents.planners.abstract import AbstractValuer
 from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.agents.planners.rollout import rollout
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event
-from steakhouse.domain.state import ACTIONS, ROBOT, Action, AgentState, WorldState
+from steakhouse.domain.state import ACTIONS, ROBOT, AgentState, WorldState
 from steakhouse.perception.fov import FovConfig
 from steakhouse.perception.knowledge import KnowledgeBase
 
@@ -147,12 +147,18 @@ class HierarchicalPlanner:
             if over():
                 budget_hit = rounds < n_rounds
                 break
+        plan_action = subtasks.next_action(k.layout, k.paths, state, ROBOT, plan, rng)
         if rounds:
             q /= rounds
-            best = np.flatnonzero(q >= q.max() - 1e-9)
-            action = ACTIONS[int(best[rng.integers(len(best))]) if len(best) > 1 else int(best[0])]
-        else:  # no round finished inside the budget: the greedy step of the robot's own subtask
-            action = self._fallback(state, memory, rng)
+            # Deviate from the plan's own next step only for a clear gain: near-ties between
+            # actions are sampling noise, and following the plan keeps the robot purposeful.
+            if q[plan_action] >= q.max() - cfg.plan_margin:
+                action = plan_action
+            else:
+                best = np.flatnonzero(q >= q.max() - 1e-9)
+                action = ACTIONS[int(best[rng.integers(len(best))]) if len(best) > 1 else int(best[0])]
+        else:  # no round finished inside the budget: the next step of the robot's plan
+            action = plan_action
         info = {
             "belief": {NAMES[i]: round(float(p), 4) for i, p in enumerate(belief) if p >= 0.05},
             "believed": [n for n, _ in believed],
@@ -173,9 +179,3 @@ class HierarchicalPlanner:
             idx = [int(np.argmax(belief))]
         total = float(belief[idx].sum())
         return [(NAMES[i], float(belief[i]) / total) for i in idx]
-
-    def _fallback(self, state: WorldState, memory: PlannerMemory, rng: np.random.Generator) -> Action:
-        k = self.kitchen
-        world = k.knowledge.statuses(state)
-        name = choose_subtask(k, world, state.robot.holding, state.human.holding or "nothing", None)
-        return subtasks.next_action(k.layout, k.paths, state, ROBOT, name, rng)
