@@ -9,7 +9,7 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from steakhouse.server.game.manager import TrialManager
-from steakhouse.server.routes import admin, health, pages, participants, studies, trials, ws
+from steakhouse.server.routes import admin, exports, health, pages, participants, studies, trials, ws
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
 
@@ -37,6 +37,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
     )
     for module in (health, studies, participants, trials, admin, pages, ws):
         app.include_router(module.router)
+    app.include_router(exports.router)
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")
     return app

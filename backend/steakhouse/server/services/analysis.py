@@ -1,0 +1,82 @@
+"""The dashboard's analysis of a live study: trials.csv rows → repeated-measures ANOVA.
+
+Same rows as the trials.csv export, with the filters a live study needs said in the notes:
+excluded participants left out, trials not done treated as missing cells, and (by default)
+participants who lack a cell dropped and listed rather than refused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+from sqlalchemy.orm import Session
+
+from steakhouse.analysis import Analysis, AnalysisSpec, run
+from steakhouse.server.services.exports import export_context
+from steakhouse.store.export import trial_rows
+from steakhouse.store.export_columns import ExportContext
+from steakhouse.store.models import Study
+
+# What the dashboard analyses unless asked otherwise: the paper's two DVs, planner × layout.
+DEFAULT_DVS: tuple[str, ...] = ("kb_gap_mean", "interruptions")
+DEFAULT_WITHIN: tuple[str, ...] = ("planner", "layout")
+
+
+@dataclass(frozen=True)
+class StudyAnalysis:
+    analysis: Analysis
+    trials_used: int
+    notes: list[str]
+
+
+class NoAnalysableData(ValueError):
+    """Nothing to analyse yet (no finished main trials)."""
+
+
+def analysis_frame(
+    session: Session, context: ExportContext, *, dvs: list[str], include_excluded: bool
+) -> tuple[pd.DataFrame, list[str]]:
+    """trials.csv as a frame, with the dashboard's filters applied and said out loud."""
+    frame = pd.DataFrame(list(trial_rows(session, context)))
+    notes: list[str] = []
+    if frame.empty:
+        raise NoAnalysableData(f"study {context.study_slug!r} has no trials yet")
+    if not include_excluded:
+        excluded = frame["participant_excluded"].astype(bool)
+        if excluded.any():
+            notes.append(
+                f"Excluded participants left out: {frame.loc[excluded, 'participant_id'].nunique()}."
+            )
+        frame = frame[~excluded]
+    # Only finished trials measure a condition; an abandoned trial's partial metrics do not.
+    unfinished = frame["status"] != "done"
+    if unfinished.any():
+        notes.append(f"Trials not done (yet) count as missing: {int(unfinished.sum())}.")
+    for dv in dvs:
+        if dv in frame.columns:
+            frame[dv] = frame[dv].mask(unfinished)
+    return frame, notes
+
+
+def study_analysis(
+    session: Session,
+    study: Study,
+    *,
+    dvs: list[str],
+    within: list[str],
+    drop_incomplete: bool = True,
+    include_excluded: bool = False,
+) -> StudyAnalysis:
+    """The repeated-measures analysis of a study's trials (raises AnalysisInputError)."""
+    context = export_context(session, study)
+    frame, notes = analysis_frame(session, context, dvs=dvs, include_excluded=include_excluded)
+    spec = AnalysisSpec(dvs=dvs, within=within, drop_incomplete=drop_incomplete)
+    analysis = run(frame, spec)
+    # The filters belong in every DV's notes: the dashboard and report show those.
+    results = {
+        dv: result.model_copy(update={"notes": [*notes, *result.notes]})
+        for dv, result in analysis.results.items()
+    }
+    analysis = Analysis(spec=analysis.spec, results=results, cells=analysis.cells)
+    return StudyAnalysis(analysis=analysis, trials_used=len(frame), notes=notes)
