@@ -163,6 +163,16 @@ def test_participant_does_the_study_and_the_researcher_replays_it(
     expect(row).to_have_attribute("data-status", "completed")
     expect(row).to_contain_text("2/2")
     expect(admin.get_by_test_id("counterbalance")).to_contain_text("fov_aware/u_shaped_1")
+    # Exports download with the admin token (fetched, saved as a blob); the analysis answers.
+    with admin.expect_download() as download:
+        admin.get_by_test_id("export-trials-csv").click()
+    assert download.value.suggested_filename == "e2e-trials.csv"
+    csv_text = Path(download.value.path()).read_text(encoding="utf-8")
+    header = csv_text.splitlines()[0].split(",")
+    assert {"participant_id", "planner", "layout", "q_teamwork"} <= set(header)
+    assert record["participant_id"] in csv_text
+    expect(admin.get_by_test_id("analysis")).not_to_contain_text("Loading")
+    expect(admin.get_by_test_id("analysis")).not_to_contain_text("not available yet")
     admin.screenshot(path=str(shots / "dashboard.png"), full_page=True)
     row.locator(f"[data-testid=trial-replay][data-trial='{trial_id}']").click()
     admin.wait_for_function("() => window.__steakhouse && window.__steakhouse.replay")

@@ -56,4 +56,5 @@ export const adminApi = {
   put: (path, body) => guarded(request("PUT", path, { token: auth.token, body })),
   post: (path, body) => guarded(request("POST", path, { token: auth.token, body })),
   download: (path, filename) => guarded(downloadBlob(path, auth.token, filename)),
+  blob: async (path) => (await guarded(request("GET", path, { token: auth.token, raw: true, headers: { Accept: "*/*" } }))).blob(),
 };

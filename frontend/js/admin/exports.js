@@ -139,11 +139,40 @@ function dvResults(body) {
   return Object.entries(inner).filter(([, v]) => v && typeof v === "object" && v.effects);
 }
 
+/** An image behind the admin token: fetched as a blob, shown through an object URL. */
+function authedImage(path, alt) {
+  const img = h("img", { alt, class: "plot" });
+  adminApi
+    .blob(path)
+    .then((blob) => {
+      img.src = URL.createObjectURL(blob);
+    })
+    .catch(() => img.remove());
+  return img;
+}
+
 export function analysisPanel(slug) {
+  const base = `/api/admin/studies/${encodeURIComponent(slug)}/analysis`;
   const body = h("div", {}, h("p", { class: "muted" }, "Loading the analysis…"));
+  const report = h(
+    "button",
+    {
+      class: "secondary",
+      testid: "analysis-report",
+      onclick: async () => {
+        try {
+          const blob = await adminApi.blob(`${base}/report.html`);
+          window.open(URL.createObjectURL(blob), "_blank", "noopener");
+        } catch (err) {
+          report.after(h("span", { class: "message" }, ` ${err.message}`));
+        }
+      },
+    },
+    "Open the full report",
+  );
   const section = h("section", { class: "card analysis", testid: "analysis" }, h("h2", {}, "Analysis: repeated-measures ANOVA, planner × layout"), body);
   adminApi
-    .get(`/api/admin/studies/${encodeURIComponent(slug)}/analysis`)
+    .get(base)
     .then((result) => {
       const dvs = dvResults(result);
       if (!dvs.length) {
@@ -152,6 +181,8 @@ export function analysisPanel(slug) {
       }
       mount(
         body,
+        h("p", {}, `Trials used: ${result.trials_used ?? "–"}. `, report),
+        (result.notes ?? []).length ? h("ul", { class: "muted" }, result.notes.map((n) => h("li", {}, n))) : null,
         dvs.map(([dv, r]) =>
           h(
             "div",
@@ -160,6 +191,7 @@ export function analysisPanel(slug) {
             effectsTable(r),
             simpleEffects(r),
             descriptives(r),
+            authedImage(`${base}/${encodeURIComponent(dv)}.png`, `Interaction plot of ${dv}`),
             (r.notes ?? []).length ? h("ul", { class: "muted" }, r.notes.map((n) => h("li", {}, n))) : null,
           ),
         ),
@@ -169,7 +201,7 @@ export function analysisPanel(slug) {
       if (err instanceof ApiError && err.status === 404 && err.message === "Not Found") {
         mount(body, h("p", { testid: "analysis-unavailable" }, "The analysis is not available yet on this server."));
       } else {
-        mount(body, h("p", {}, `No analysis yet: ${err.message}`));
+        mount(body, h("p", { testid: "analysis-pending" }, `No analysis yet: ${err.message}`));
       }
     });
   return section;
