@@ -49,7 +49,7 @@ def test_paper_study_is_the_papers_design() -> None:
         "baseline/u_shaped_3",
         "baseline/island_1",
     ]
-    assert config.planner_params("fov_aware")["kb_depth"] == 3
+    assert config.planner_params("fov_aware")["budget_ms"] == 200
 
 
 def test_shipped_studies_pass_the_engine_check() -> None:
