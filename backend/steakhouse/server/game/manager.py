@@ -165,12 +165,20 @@ class TrialManager:
         self._write_lock = asyncio.Lock()
         self._dormant: dict[str, asyncio.Task[None]] = {}  # grace timers of trials not in memory
         self._flusher: asyncio.Task[None] | None = None
+        self._warming: asyncio.Task[None] | None = None
         self._stopping = False
 
     # -- lifecycle -----------------------------------------------------------------------------
     async def start(self) -> None:
-        # Build every known study's kitchens and policies before serving (here and in each
-        # planner worker), so the first trials do not pay for it mid-game.
+        await self._recover()
+        tune_for_latency()
+        self._warming = asyncio.create_task(self._warm_up(), name="planner-warm-up")
+        self._flusher = asyncio.create_task(self._flush_forever(), name="trial-flusher")
+
+    async def _warm_up(self) -> None:
+        """Build every known study's kitchens and policies (here and in each planner worker),
+        so the first trials do not pay for it mid-game. In the background: the server answers
+        at once, and a trial that starts before this is done waits for it."""
         specs = await asyncio.to_thread(self._known_specs)
         await asyncio.to_thread(lambda: [build_kitchen(spec) for spec in specs])
         self.pool.warm = specs
@@ -178,9 +186,14 @@ class TrialManager:
         await self.pool.ready()
         for spec, problem in self.pool.problems().items():
             log.error("planner %r on %s cannot start; its trials will be refused: %s", spec.planner, spec.layout, problem)
-        await self._recover()
-        tune_for_latency()
-        self._flusher = asyncio.create_task(self._flush_forever(), name="trial-flusher")
+
+    async def _pool_ready(self) -> None:
+        if self._warming is not None:
+            try:
+                await asyncio.shield(self._warming)
+            except Exception:
+                log.exception("planner warm-up failed; trials build their planners on demand")
+            self._warming = None
 
     async def stop(self) -> None:
         """Graceful shutdown: running trials pause (resumable after restart), rows are written."""
@@ -197,6 +210,8 @@ class TrialManager:
                 live.conn.close(1012, "server restart")
         for task in self._dormant.values():
             task.cancel()
+        if self._warming is not None:
+            self._warming.cancel()
         if self._flusher is not None:
             self._flusher.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -207,7 +222,7 @@ class TrialManager:
         for conns in self.spectators.values():
             for conn in conns:
                 conn.close(1012, "server restart")
-        self.pool.shutdown()
+        await asyncio.to_thread(self.pool.shutdown)
 
     def _known_specs(self) -> tuple[PolicySpec, ...]:
         specs: set[PolicySpec] = set()
@@ -410,6 +425,7 @@ class TrialManager:
             params=runtime.planner_params,
         )
         kitchen = await asyncio.to_thread(build_kitchen, spec)
+        await self._pool_ready()
         try:
             await self.pool.prepare(spec)
         except Exception as exc:

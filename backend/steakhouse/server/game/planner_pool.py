@@ -76,10 +76,9 @@ class PolicySpec:
     def budget_seconds(self) -> float | None:
         """The study's per-decision budget, if its planner parameters give one."""
         params = self.params
-        for key in ("budget_ms", "time_budget_ms"):
-            value = params.get(key)
-            if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
-                return float(value) / 1000.0
+        value = params.get("budget_ms")
+        if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+            return float(value) / 1000.0
         return None
 
 
@@ -231,6 +230,8 @@ class PlannerPool:
             old.shutdown(wait=False, cancel_futures=True)
 
     def shutdown(self) -> None:
+        """Stop the workers, waiting for them (a decision in progress ends within its budget), so
+        none is left behind and the pool's semaphores are released."""
         if self._executor is not None:
-            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor.shutdown(wait=True, cancel_futures=True)
             self._executor = None
