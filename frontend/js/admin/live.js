@@ -45,8 +45,11 @@ export async function showLive(app, trialId) {
   const latency = new LatencyStats();
   let lastTick = -1;
   let tickMs = 250;
+  let lastFrameAt = performance.now();
+  let ended = false;
 
   function onFrame(frame) {
+    lastFrameAt = performance.now();
     tickMs = frame.tick_hz ? 1000 / frame.tick_hz : tickMs;
     const fresh = frame.tick !== lastTick;
     lastTick = frame.tick;
@@ -90,8 +93,23 @@ export async function showLive(app, trialId) {
     },
   });
   socket.connect();
+  // The server stops broadcasting when a trial ends or pauses: after a quiet spell, ask it.
+  const watchdog = setInterval(async () => {
+    if (ended || performance.now() - lastFrameAt < 2000) return;
+    try {
+      const now = await adminApi.get(`/api/admin/trials/${encodeURIComponent(trialId)}`);
+      if (now.status === "running") return;
+      const replay = h("a", { href: `#/replay/${encodeURIComponent(trialId)}`, testid: "live-open-replay" }, "Open the replay");
+      const why = now.status === "paused" ? "paused (the participant is disconnected)" : now.status;
+      status.replaceChildren(`This trial is ${why} at tick ${now.last_tick ?? "–"}. `, replay);
+      ended = now.status !== "paused";
+    } catch {
+      // the next round tries again
+    }
+  }, 1000);
   return {
     destroy() {
+      clearInterval(watchdog);
       socket.close();
       view.destroy();
     },
