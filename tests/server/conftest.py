@@ -2,7 +2,8 @@
 
 `ws_server` is shared by a module's tests (one server per backend): a small study `wstest`
 (greedy robot, practice + island kitchens, a 3 s disconnect grace window) at 25 Hz, so a trial
-runs long enough to poke at but a bot finishes one in seconds.
+runs long enough to poke at but a bot finishes one in seconds; and `wslimit`, one trial that
+ends on a 1.5 s time limit.
 """
 
 from __future__ import annotations
@@ -40,6 +41,25 @@ max = 5
 [completion]
 code = "WSTEST-OK"
 """
+# One trial that ends on its time limit long before its horizon.
+WSLIMIT = """
+slug = "wslimit"
+title = "time limit test"
+horizon = 100000
+time_limit_s = 1.5
+consent = "Test consent."
+instructions = "Test instructions."
+
+[factors]
+planner = ["greedy"]
+layout = ["practice"]
+
+[questionnaire]
+preset = "none"
+
+[completion]
+code = "WSLIMIT-OK"
+"""
 TICK_HZ = 25.0
 GRACE_S = 3.0
 
@@ -48,6 +68,7 @@ GRACE_S = 3.0
 def wstest_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("studies")
     (directory / "wstest.toml").write_text(WSTEST, encoding="utf-8")
+    (directory / "wslimit.toml").write_text(WSLIMIT, encoding="utf-8")
     return directory
 
 

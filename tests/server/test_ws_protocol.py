@@ -6,6 +6,8 @@ from __future__ import annotations
 import asyncio
 import json
 import secrets
+import subprocess
+import sys
 import time
 
 from steakhouse.domain.layout import resolve_layout
@@ -231,3 +233,36 @@ def test_admin_live_view_gets_the_full_state_on_its_own_socket(ws_server: LiveSe
         await admin.close()
 
     asyncio.run(go())
+
+
+def test_the_time_limit_ends_a_trial_and_the_flow_moves_on(ws_server: LiveServer) -> None:
+    entry = enter_and_consent(ws_server, "wslimit", _pid())
+    trial = entry["trials"][0]["trial_id"]
+
+    async def go() -> dict:
+        ws = await open_socket(trial_ws(ws_server, trial, entry["token"]))
+        end = await recv_type(ws, "trial_end", timeout=30)
+        await ws.close()
+        return end
+
+    end = asyncio.run(go())
+    assert end["status"] == "done" and end["summary"]["reason"] == "time_limit"
+    assert end["next"]["step"] == "complete"
+    rows = stored_events(ws_server, trial)
+    assert rows[-1]["end_reason"] == "time_limit" and rows[-1]["elapsed_s"] >= 1.5
+    assert len(rows) < 100  # 1.5 s at 25 Hz, give or take: nowhere near the horizon
+
+
+def test_the_bots_command_plays_participants_to_their_completion_codes(ws_server: LiveServer) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "steakhouse.cli.main", "bots", "--study", "wstest", "--n", "3",
+         "--base", ws_server.base_url, "--json", "--prefix", _pid()],
+        capture_output=True, text=True, timeout=240,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    reports = json.loads(result.stdout)
+    assert len(reports) == 3 and all(r["ok"] and r["completion_code"] == "WSTEST-OK" for r in reports)
+    for report in reports:
+        assert [t["layout"] for t in report["trials"]] in (["practice", "island_1"], ["island_1", "practice"])
+        assert all(t["frames"] > 0 and t["end"]["status"] == "done" for t in report["trials"])
+        assert report["questionnaires"] == 2
