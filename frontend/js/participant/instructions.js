@@ -143,7 +143,7 @@ export function showInstructions(ctx, progress, trial) {
       h(
         "div",
         { class: "actions" },
-        h("button", { class: "primary", testid: "start-trial", onclick: () => resolve() }, trial.practice ? "Start the practice round" : "Start the first round"),
+        h("button", { class: "primary", testid: "start-trial", onclick: (e) => { e.currentTarget.disabled = true; resolve(); } }, trial.practice ? "Start the practice round" : "Start the first round"),
       ),
     );
     mount(ctx.app, section);
@@ -165,7 +165,7 @@ export function showTrialIntro(ctx, progress, trial) {
       h(
         "div",
         { class: "actions" },
-        h("button", { class: "primary", testid: "start-trial", onclick: () => resolve() }, `Start ${trial.practice ? "the practice round" : `round ${number}`}`),
+        h("button", { class: "primary", testid: "start-trial", onclick: (e) => { e.currentTarget.disabled = true; resolve(); } }, `Start ${trial.practice ? "the practice round" : `round ${number}`}`),
         h("button", { class: "secondary", onclick: () => showInstructions(ctx, progress, trial).then(resolve) }, "Show the instructions again"),
       ),
     );
