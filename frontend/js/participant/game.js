@@ -144,7 +144,8 @@ class Game {
         this.finish();
         break;
       case "error":
-        this.showMessage(msg.message ?? msg.code ?? "The server refused that.");
+        this.lastError = msg.message ?? msg.code ?? "The server refused that.";
+        this.showMessage(this.lastError);
         break;
       default:
         break; // pongs and anything newer: nothing to do
@@ -299,7 +300,7 @@ class Game {
     }
     this.reconnecting.hidden = false;
     this.reconnecting.replaceChildren(
-      h("p", {}, `The connection was closed: ${reason}.`),
+      h("p", {}, `The connection was closed: ${this.lastError ?? reason}.`),
       h("button", { class: "primary", onclick: () => location.reload() }, "Reload to continue"),
     );
   }
