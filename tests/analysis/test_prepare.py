@@ -195,3 +195,14 @@ def test_a_dv_without_any_variance_gives_undefined_statistics_not_numbers() -> N
     for effect in result.effects.values():
         assert effect.F is None and effect.p is None and effect.np2 is None
     assert all(s.t is None and s.p_holm is None for s in result.simple_effects)
+
+
+def test_excluded_participants_are_left_out_unless_asked() -> None:
+    data = trials_frame()
+    data["participant_excluded"] = np.where(data["participant_id"] == "P002", "true", "false")
+    data.loc[data["participant_id"] == "P002", "kb_gap_mean"] = np.nan  # would be refused
+    result = analyze(data, SPEC)["kb_gap_mean"]
+    assert result.n_subjects == 5
+    assert "Rows of excluded participants left out: 4." in result.notes  # after practice
+    with pytest.raises(IncompleteDataError, match="P002"):
+        analyze(data, SPEC.model_copy(update={"include_excluded": True}))

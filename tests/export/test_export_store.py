@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import re
 import subprocess
 import sys
@@ -227,3 +228,22 @@ def test_events_export_memory_does_not_grow_with_the_number_of_events(
     assert rows == 5 * 10 + 40_000  # practice + 4 conditions of 10 ticks, plus the added ones
     # 36,000 more events (≈2 kB each as Python objects) would add > 70 MB if they were held.
     assert large - small < 25, f"peak RSS {small:.0f} MB → {large:.0f} MB"
+
+
+def test_exported_trials_round_trip_through_analyze(
+    exported: tuple[SeededStudy, Path, str],
+) -> None:
+    seeded, out, _ = exported
+    args = [sys.executable, "-m", "steakhouse.cli.main", "analyze", str(out / "trials.csv"),
+            "--dv", "kb_gap_mean", "--dv", "q_tlx_raw", "--within", "planner", "layout"]
+    refused = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 1
+    # The participant with a pending trial is named; the excluded one is not even considered.
+    assert f"{seeded.participants[-1]} [planner=fov_aware, layout=u_shaped_1 (NaN)]" in refused.stderr
+    assert seeded.participants[1] not in refused.stderr
+    proc = subprocess.run([*args, "--drop-incomplete", "--json"], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert {dv: r["n_subjects"] for dv, r in result.items()} == {"kb_gap_mean": 2, "q_tlx_raw": 2}
+    assert "Rows of excluded participants left out: 4." in result["kb_gap_mean"]["notes"]

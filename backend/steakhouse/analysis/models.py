@@ -30,6 +30,9 @@ class AnalysisSpec(BaseModel):
     include_practice: bool = False
     drop_incomplete: bool = False
     practice_column: str = "practice"
+    # trials.csv flags participants a researcher excluded; their rows are left out by default.
+    include_excluded: bool = False
+    excluded_column: str = "participant_excluded"
 
     @field_validator("within")
     @classmethod

@@ -158,6 +158,14 @@ def normalise(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[pd.DataFrame, li
             notes.append(f"Practice rows excluded: {n_practice} of {len(frame)} rows.")
     else:
         notes.append(f"No {spec.practice_column!r} column; every row counts as a main trial.")
+    if spec.excluded_column in data.columns:
+        is_excluded = _parse_bool_column(data[spec.excluded_column], spec.excluded_column)
+        n_excluded = int(is_excluded.sum())
+        if spec.include_excluded:
+            notes.append(f"Rows of excluded participants kept on request ({n_excluded} rows).")
+        elif n_excluded:
+            data = data[~is_excluded.to_numpy()]
+            notes.append(f"Rows of excluded participants left out: {n_excluded}.")
     if data.empty:
         raise AnalysisInputError("no rows left to analyse after excluding practice rows")
 

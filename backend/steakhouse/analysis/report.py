@@ -159,6 +159,7 @@ def document(analysis: Analysis, source: str, images: dict[str, str] | None = No
         f"Subject column: {spec.subject}",
         f"Within factors: {' × '.join(spec.within)}",
         "Practice rows: " + ("kept" if spec.include_practice else "excluded"),
+        "Excluded participants: " + ("kept" if spec.include_excluded else "left out"),
         "Incomplete subjects: " + ("dropped" if spec.drop_incomplete else "refused"),
         "Sphericity: Greenhouse–Geisser epsilon and corrected p reported for every effect.",
     ]

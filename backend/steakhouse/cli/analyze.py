@@ -44,6 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--include-practice", action="store_true", help="keep rows whose `practice` is true"
     )
     parser.add_argument(
+        "--include-excluded",
+        action="store_true",
+        help="keep rows whose `participant_excluded` is true (left out by default)",
+    )
+    parser.add_argument(
         "--report", type=Path, metavar="DIR", help="write report.md, report.html and PNG plots"
     )
     parser.set_defaults(func=run)
@@ -67,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
             subject=args.subject,
             include_practice=args.include_practice,
             drop_incomplete=args.drop_incomplete,
+            include_excluded=args.include_excluded,
         )
     except ValidationError as exc:
         messages = "; ".join(error["msg"] for error in exc.errors())

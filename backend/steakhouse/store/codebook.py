@@ -27,14 +27,16 @@ _CONVENTIONS = """\
 - An empty cell is a missing value (not applicable, not yet measured, not answered). Numbers use
   `.` as the decimal point; `true`/`false` are booleans; timestamps are ISO 8601 in UTC
   (`2025-01-31T12:00:00.123456Z`); JSON columns hold compact JSON.
-- Spreadsheet safety: a text cell that starts with {starts} is written with a leading
-  apostrophe (`'`), so Excel, LibreOffice and Google Sheets show it as text instead of running
+- Spreadsheet safety: a text cell that starts with {starts} is written with a
+  leading apostrophe (`'`), so Excel, LibreOffice and Google Sheets show it as text instead of running
   it as a formula. Numeric columns are never altered (negative numbers keep their sign). To
   recover such a text value exactly, drop one leading apostrophe.
 - Trial metrics in trials.csv are recomputable from events.csv alone with
   `steakhouse.server.game.metrics.trial_metrics` (the function the game loop uses).
 - Analysis: `steakhouse analyze trials.csv --dv kb_gap_mean --dv interruptions --within planner
-  layout` (practice rows are left out by default; filter `participant_excluded` first).
+  layout`. It leaves out practice rows and rows with `participant_excluded` = true by default,
+  and refuses participants without a value in every planner × layout cell (`--drop-incomplete`
+  drops and lists them).
 """
 
 
@@ -60,10 +62,11 @@ def _items_table(context: ExportContext) -> str:
 
 
 def codebook_markdown(context: ExportContext, counts: Mapping[str, int] | None = None) -> str:
-    starts = ", ".join(f"`{s}`" if s.isprintable() else repr(s) for s in FORMULA_STARTS)
+    spoken = {"\t": "a tab", "\r": "a carriage return"}
+    starts = ", ".join(spoken.get(s, f"`{s}`") for s in FORMULA_STARTS)
     parts = [
         f"# Codebook: study `{context.study_slug}`",
-        _CONVENTIONS.format(starts=starts),
+        _CONVENTIONS.format(starts=starts).rstrip(),
     ]
     for table in TABLES.values():
         count = f" ({counts[table.filename]} rows)" if counts and table.filename in counts else ""

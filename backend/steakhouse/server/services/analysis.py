@@ -35,20 +35,13 @@ class NoAnalysableData(ValueError):
 
 
 def analysis_frame(
-    session: Session, context: ExportContext, *, dvs: list[str], include_excluded: bool
+    session: Session, context: ExportContext, *, dvs: list[str]
 ) -> tuple[pd.DataFrame, list[str]]:
-    """trials.csv as a frame, with the dashboard's filters applied and said out loud."""
+    """trials.csv as a frame; trials not done become missing cells, said in the notes."""
     frame = pd.DataFrame(list(trial_rows(session, context)))
     notes: list[str] = []
     if frame.empty:
         raise NoAnalysableData(f"study {context.study_slug!r} has no trials yet")
-    if not include_excluded:
-        excluded = frame["participant_excluded"].astype(bool)
-        if excluded.any():
-            notes.append(
-                f"Excluded participants left out: {frame.loc[excluded, 'participant_id'].nunique()}."
-            )
-        frame = frame[~excluded]
     # Only finished trials measure a condition; an abandoned trial's partial metrics do not.
     unfinished = frame["status"] != "done"
     if unfinished.any():
@@ -70,8 +63,10 @@ def study_analysis(
 ) -> StudyAnalysis:
     """The repeated-measures analysis of a study's trials (raises AnalysisInputError)."""
     context = export_context(session, study)
-    frame, notes = analysis_frame(session, context, dvs=dvs, include_excluded=include_excluded)
-    spec = AnalysisSpec(dvs=dvs, within=within, drop_incomplete=drop_incomplete)
+    frame, notes = analysis_frame(session, context, dvs=dvs)
+    spec = AnalysisSpec(
+        dvs=dvs, within=within, drop_incomplete=drop_incomplete, include_excluded=include_excluded
+    )
     analysis = run(frame, spec)
     # The filters belong in every DV's notes: the dashboard and report show those.
     results = {
