@@ -58,6 +58,7 @@ class Result:
     cpu_ms_per_tick: float
     play_s: float
     bots_cpu_s: float
+    load_avg: float  # the machine's 1-minute load average after the play phase (others' work too)
 
     @property
     def ok(self) -> bool:
@@ -201,6 +202,7 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
         self_cpu0 = resource.getrusage(resource.RUSAGE_SELF)
         reports, cpu, play_s = asyncio.run(main())
         self_cpu1 = resource.getrusage(resource.RUSAGE_SELF)
+        load = os.getloadavg()[0]
         time.sleep(1.0)  # the final flushes
         lateness: list[float] = []
         planner: list[float] = []
@@ -233,6 +235,7 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
         cpu_ms_per_tick=round(1000.0 * cpu / max(1, ticks), 3),
         play_s=round(play_s, 1),
         bots_cpu_s=round((self_cpu1.ru_utime + self_cpu1.ru_stime) - (self_cpu0.ru_utime + self_cpu0.ru_stime), 1),
+        load_avg=round(load, 2),
     )
 
 
@@ -241,7 +244,8 @@ def show(res: Result) -> None:
         f"N={res.n:4d}  lateness p50 {res.lateness_p50_ms} ms  p99 {res.lateness_p99_ms} ms  max {res.lateness_max_ms} ms"
         f"  misses {res.deadline_misses}/{res.ticks}  planner p50/p95 {res.planner_ms_p50}/{res.planner_ms_p95} ms"
         f"  CPU/trial {res.cpu_per_trial_pct}% of a core ({res.cpu_ms_per_tick} ms/tick)"
-        f"  trials done {res.completed_trials}/{res.n}  play {res.play_s}s  bots CPU {res.bots_cpu_s}s",
+        f"  trials done {res.completed_trials}/{res.n}  play {res.play_s}s  bots CPU {res.bots_cpu_s}s"
+        f"  load {res.load_avg}",
         flush=True,
     )
 

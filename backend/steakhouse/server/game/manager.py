@@ -73,6 +73,7 @@ RUNNING, PAUSED, DONE, ABANDONED, INTERRUPTED = (
 )
 FLUSH_INTERVAL_S = 0.5
 MAX_EVENTS = 200_000  # above the largest horizon a study config allows
+FINISH_ATTEMPTS = 5
 
 
 class TrialUnavailable(Exception):
@@ -213,7 +214,8 @@ class TrialManager:
         if self._warming is not None:
             self._warming.cancel()
         if self._flusher is not None:
-            self._flusher.cancel()
+            async with self._write_lock:  # never cancel it in the middle of a write
+                self._flusher.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await self._flusher
         for live in list(self.live.values()):
@@ -619,16 +621,32 @@ class TrialManager:
         if live.pending is not None:
             live.pending.future.cancel()
             live.pending = None
-        async with self._write_lock:
-            rows, live.rows = live.rows, []
-            snapshot = self._snapshot(live)
-            extra = {
-                "pause_log": list(live.runner.pauses),
-                "memory_restored": live.runner.memory_restored,
-                "planner_pool_restarts": self.pool.restarts,
-            }
-            message = await asyncio.to_thread(self._finish_sync, live, rows, snapshot, status, extra)
+        extra = {
+            "pause_log": list(live.runner.pauses),
+            "memory_restored": live.runner.memory_restored,
+            "planner_pool_restarts": self.pool.restarts,
+        }
+        for attempt in range(FINISH_ATTEMPTS):
+            async with self._write_lock:
+                rows, live.rows = live.rows, []
+                snapshot = self._snapshot(live)
+                try:
+                    message = await asyncio.to_thread(self._finish_sync, live, rows, snapshot, status, extra)
+                    break
+                except Exception:
+                    live.rows = rows + live.rows  # kept for the next attempt
+                    log.exception("trial %s: storing its end failed (attempt %d)", live.trial_id, attempt + 1)
+            await asyncio.sleep(0.5 * 2**attempt)
+        else:
+            # The database is gone: the unsaved last ticks are dropped, the participant is told,
+            # and the trial resumes from its last stored tick when they reconnect.
+            if live.conn is not None:
+                live.conn.send(error_message("server_error", "the end of this trial could not be saved"))
+                live.conn.close(1011, "server error")
+            self.live.pop(live.trial_id, None)
+            return
         self.live.pop(live.trial_id, None)
+        self._attach_locks.pop(live.trial_id, None)
         if live.conn is not None:
             live.conn.send(message)
         self._broadcast_admin(live, lateness_ms=None)
