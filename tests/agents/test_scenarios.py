@@ -1,0 +1,411 @@
+"""The paper's Sec. VI-D behaviours as scripted situations (default planner parameters).
+
+Each situation is a hand-made world state on a real layout. The simulated human (GreedyHuman) acts
+on its own KB, which is stale in the variable that matters (it believes the robot holds nothing);
+the fov_aware planner models that KB as it is, the baseline models a fully perceiving human. Both
+planners run on the same seeds; until their first different choice the two runs are identical,
+so a difference in outcome comes from the human model alone.
+
+What is asserted is the outcome the behaviour exists for (the human learns what the robot holds in
+time and so skips a redundant trip) plus the motion that gets it there (a deviation, a wait in
+view, a bend), per seed and over a few seeds. Measured with the planner at commit 1147f75; the
+per-seed rates and Q values are in each test's docstring.
+
+The paper's Fig. 4 variant — delaying the change itself (the plate pickup) until the human looks —
+was not observed; test_fig4_waits_before_taking_the_plate records why (xfail, with the numbers).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import pytest
+from steakhouse.agents.context import Kitchen, kitchen
+from steakhouse.agents.human_model import GreedyHuman, HumanMind, choose_subtask
+from steakhouse.agents.planners import HierarchicalPlanner
+from steakhouse.agents.registry import make_policy
+from steakhouse.domain import subtasks, tiles
+from steakhouse.domain.layout import Layout, resolve_layout
+from steakhouse.domain.rules import Event, step
+from steakhouse.domain.seeding import make_rng
+from steakhouse.domain.state import HUMAN, ROBOT, Action, AgentState, WorldState, initial_state
+from steakhouse.perception.knowledge import KnowledgeBase, KnowledgeModel
+
+# --- the scripted-situation runner -----------------------------------------------------------------
+# A hand-made world state, a simulated human whose KB is stale in chosen variables, and the planner
+# with the same stale model of that KB (the baseline's model perceives perfectly, by design). Each
+# tick the human acts by its greedy rules, the planner decides and the world steps; all recorded.
+
+
+@dataclass(frozen=True)
+class Setup:
+    layout: str
+    human: AgentState
+    robot: AgentState
+    grills: tuple[int | None, ...] | None = None
+    boards: tuple[int | None, ...] | None = None
+    sinks: tuple[int | None, ...] | None = None
+    stale: tuple[tuple[str, str], ...] = ()  # (variable kind, value the human believes)
+    tick: int = 10
+
+    def state(self, layout: Layout) -> WorldState:
+        s0 = initial_state(layout)
+        return replace(
+            s0,
+            tick=self.tick,
+            agents=(self.human, self.robot),
+            grills=self.grills if self.grills is not None else s0.grills,
+            boards=self.boards if self.boards is not None else s0.boards,
+            sinks=self.sinks if self.sinks is not None else s0.sinks,
+        )
+
+
+@dataclass
+class Tick:
+    state: WorldState  # before the step
+    human_action: Action
+    robot_action: Action
+    human_subtask: str | None
+    human_kb: KnowledgeBase  # the simulated human's KB before the step
+    info: dict[str, Any]
+    robot_seen: bool  # robot inside the human's FOV in this state
+    events: tuple[Event, ...] = ()  # of the step taken from this state
+
+
+@dataclass
+class Run:
+    planner: str
+    kitchen: Kitchen
+    ticks: list[Tick] = field(default_factory=list)
+    final: WorldState | None = None
+
+    def human_knows(self, tick: Tick, kind: str, value: str) -> bool:
+        return self.kitchen.knowledge.value(tick.human_kb, kind) == value
+
+
+def with_stale(kb: KnowledgeBase, km: KnowledgeModel, stale: tuple[tuple[str, str], ...]) -> KnowledgeBase:
+    values = list(kb.values)
+    for kind, value in stale:
+        values[next(i for i, v in enumerate(km.vars) if v.kind == kind)] = value
+    return replace(kb, values=tuple(values))
+
+
+def run(setup: Setup, planner: str, *, seed: int, ticks: int, params: dict[str, Any] | None = None) -> Run:
+    layout = resolve_layout(setup.layout)
+    k = kitchen(layout)
+    state = setup.state(layout)
+    human = GreedyHuman(k)
+    mind = HumanMind(with_stale(k.knowledge.initial(state), k.knowledge, setup.stale))
+    policy = make_policy(planner, k, params or {})
+    assert isinstance(policy, HierarchicalPlanner)
+    memory = policy.initial_memory(state)
+    if policy.fov_aware:  # the robot models the human's KB as it is: stale in the same variables
+        memory = replace(memory, kb=with_stale(memory.kb, policy.kitchen.knowledge, setup.stale))
+    out = Run(planner, k)
+    events: tuple[Event, ...] = ()
+    for _ in range(ticks):
+        h_action, mind = human.act(mind, state, make_rng(seed, "human", state.tick))
+        decision = policy.decide(state, memory, events, make_rng(seed, "robot", state.tick))
+        memory = decision.memory
+        seen = k.knowledge.fov.visible(state.human.pos, state.human.facing, state.robot.pos)
+        record = Tick(state, h_action, decision.action, mind.subtask, mind.kb, decision.info, seen)
+        state, events = step(layout, state, (h_action, decision.action))
+        record.events = events
+        mind = human.observe(mind, state, events)
+        out.ticks.append(record)
+    out.final = state
+    return out
+
+
+def first_divergence(a: Run, b: Run) -> int | None:
+    """Index of the first tick where the two runs chose different robot actions."""
+    for i, (x, y) in enumerate(zip(a.ticks, b.ticks, strict=False)):
+        if x.robot_action != y.robot_action:
+            return i
+    return None
+
+
+def longest_seen_streak(run_: Run, holding: str, until: int | None = None) -> int:
+    """Most consecutive ticks the robot stood in the human's FOV holding `holding`."""
+    best = cur = 0
+    for t in run_.ticks[:until]:
+        cur = cur + 1 if t.robot_seen and t.state.robot.holding == holding else 0
+        best = max(best, cur)
+    return best
+
+
+# --- outcomes ------------------------------------------------------------------------------------
+
+KB_DELAY = 3  # the default, for the human and for the fov_aware model of it
+SEEDS = range(4)
+NOTHING = (("robot", "nothing"),)
+
+
+def informed(r: Run, obj: str) -> int | None:
+    """First tick at which the human's KB says the robot holds `obj` while it does."""
+    for i, t in enumerate(r.ticks):
+        if t.state.robot.holding == obj and r.human_knows(t, "robot", obj):
+            return i
+    return None
+
+
+def misdirected(r: Run) -> int:
+    """Ticks the human spent on a subtask it would not have chosen knowing the world: the cost of
+    its stale KB (a redundant trip, or carrying on toward a station already taken)."""
+    k, n = r.kitchen, 0
+    for t in r.ticks:
+        s = t.state
+        truth = choose_subtask(
+            k, k.knowledge.statuses(s), s.human.holding, s.robot.holding or "nothing", t.human_subtask
+        )
+        n += truth != t.human_subtask
+    return n
+
+
+def human_fetched(r: Run, obj: str) -> bool:
+    return any(e.kind == "dispense" and e.agent == HUMAN and e.obj == obj for t in r.ticks for e in t.events)
+
+
+def robot_loaded(r: Run, obj: str) -> int | None:
+    for i, t in enumerate(r.ticks):
+        if any(e.kind == "load" and e.agent == ROBOT and e.obj == obj for e in t.events):
+            return i
+    return None
+
+
+def runs(setup: Setup, ticks: int) -> dict[int, dict[str, Run]]:
+    return {s: {p: run(setup, p, seed=s, ticks=ticks) for p in ("fov_aware", "baseline")} for s in SEEDS}
+
+
+def evidence(a: Run, b: Run) -> str:
+    """The first choice where the planners differ, with both Q tables (for failure messages)."""
+    i = first_divergence(a, b)
+    if i is None:
+        return "the planners never chose differently"
+    x, y = a.ticks[i], b.ticks[i]
+    return (
+        f"first divergence at tick {x.state.tick}: robot {x.state.robot.pos} human {x.state.human.pos} "
+        f"facing {x.state.human.facing}; fov_aware {x.robot_action.label} q={x.info['q']}; "
+        f"baseline {y.robot_action.label} q={y.info['q']}"
+    )
+
+
+# --- 1. walks alongside the human to show the onion ------------------------------------------------
+
+# peninsula_3: the human (3,3) is about to walk right along row 2 to the onion dispenser (11,2): the
+# grill is cooking and, as far as it knows, the robot holds nothing. The robot (8,4) holds an onion
+# for the board at (4,1), to its left.
+ALONGSIDE = Setup(
+    "peninsula_3", AgentState((3, 3), (0, -1)), AgentState((8, 4), (1, 0), tiles.ONION), grills=(3,), stale=NOTHING
+)
+
+
+@pytest.fixture(scope="module")
+def alongside() -> dict[int, dict[str, Run]]:
+    return runs(ALONGSIDE, 24)
+
+
+def test_walks_alongside_to_show_the_onion(alongside: dict[int, dict[str, Run]]) -> None:
+    """Seed 0: fov_aware turns away from the board to walk beside the human, inside its FOV, for
+    kb_delay ticks; the human learns about the onion and goes for a plate instead. The baseline
+    walks straight to the board out of sight, and the human fetches an onion nobody needs.
+    Measured over seeds 0-3: fov_aware informs the human on 4/4 (misdirected human ticks 4, 4, 4,
+    3), the baseline on 0/4 (12 each)."""
+    fov, base = alongside[0]["fov_aware"], alongside[0]["baseline"]
+    why = evidence(fov, base)
+    board = fov.kitchen.layout.positions(tiles.BOARD)[0]
+    loaded = robot_loaded(fov, tiles.ONION)
+    assert loaded is not None, why  # the onion does reach the board ...
+    seen_at = informed(fov, tiles.ONION)
+    assert seen_at is not None and seen_at <= loaded, why  # ... after the human has seen it
+    assert longest_seen_streak(fov, tiles.ONION, until=loaded) >= KB_DELAY, why
+    dist = [fov.kitchen.paths.distance_from(t.state.robot.pos, board) for t in fov.ticks[: loaded + 1]]
+    assert any(b > a for a, b in itertools.pairwise(dist)), why  # it stepped away from the board
+    assert not human_fetched(fov, tiles.ONION), why
+    # The baseline: the onion goes onto the board unseen and the human makes the redundant trip.
+    assert informed(base, tiles.ONION) is None, why
+    assert robot_loaded(base, tiles.ONION) is not None, why
+    assert human_fetched(base, tiles.ONION), why
+    assert misdirected(fov) < misdirected(base), why
+
+
+def test_walks_alongside_over_seeds(alongside: dict[int, dict[str, Run]]) -> None:
+    check_over_seeds(alongside, tiles.ONION, min_fov_only=3)
+
+
+def check_over_seeds(pairs: dict[int, dict[str, Run]], obj: str, min_fov_only: int) -> None:
+    """fov_aware informs the human on at least `min_fov_only` seeds where the baseline does not, the
+    reverse never happens, and the human is misdirected less in total."""
+    outcome = {
+        s: {p: (informed(r, obj) is not None, misdirected(r)) for p, r in pair.items()} for s, pair in pairs.items()
+    }
+    fov_only = sum(o["fov_aware"][0] and not o["baseline"][0] for o in outcome.values())
+    base_only = sum(o["baseline"][0] and not o["fov_aware"][0] for o in outcome.values())
+    assert fov_only >= min_fov_only and base_only == 0, outcome
+    assert sum(o["fov_aware"][1] for o in outcome.values()) < sum(o["baseline"][1] for o in outcome.values()), outcome
+
+
+# --- 2. waits in the human's view after taking a plate ---------------------------------------------
+
+# u_shaped_3: the robot stands at the plate dispenser (9,1); the human (9,6) carries a finished dish
+# up to the serving counter (11,2), walking toward the robot. After serving, its greedy rule takes
+# a plate if it believes the robot holds none (the sink is empty, the grill cooking); knowing the
+# robot has one, it chops the onion waiting on the board instead.
+TAKES_PLATE = Setup(
+    "u_shaped_3",
+    AgentState((9, 6), (1, 0), tiles.DISH),
+    AgentState((9, 2), (0, -1)),
+    grills=(3,),
+    boards=(0,),
+    sinks=(None,),
+)
+
+
+@pytest.fixture(scope="module")
+def takes_plate() -> dict[int, dict[str, Run]]:
+    return runs(TAKES_PLATE, 20)
+
+
+def test_waits_in_view_until_the_plate_is_seen(takes_plate: dict[int, dict[str, Run]]) -> None:
+    """Seed 0: both robots take the plate at once. At the same state two ticks later, fov_aware
+    stays where the human, walking toward it, can see it (Q stay 164.2 > left 162.3) while the
+    baseline walks on to the sink (Q left 169.2 > stay 164.2); the human has now watched the robot
+    hold the plate for kb_delay ticks and, having served, chops the onion instead of fetching a
+    second plate, which it does with the baseline. Measured over seeds 0-3: fov_aware informs on
+    3/4 (misdirected human ticks 0, 8, 0, 0), the baseline on 0/4 (6 each)."""
+    fov, base = takes_plate[0]["fov_aware"], takes_plate[0]["baseline"]
+    why = evidence(fov, base)
+    i = first_divergence(fov, base)
+    assert i is not None, why
+    assert fov.ticks[i].state == base.ticks[i].state  # the same situation, different choices
+    assert fov.ticks[i].robot_action == Action.STAY and fov.ticks[i].robot_seen, why
+    assert informed(fov, tiles.DIRTY_PLATE) is not None, why
+    assert longest_seen_streak(fov, tiles.DIRTY_PLATE) >= KB_DELAY, why
+    assert not human_fetched(fov, tiles.DIRTY_PLATE), why
+    assert informed(base, tiles.DIRTY_PLATE) is None, why
+    assert human_fetched(base, tiles.DIRTY_PLATE), why
+    assert misdirected(fov) < misdirected(base), why
+
+
+def test_waits_in_view_over_seeds(takes_plate: dict[int, dict[str, Run]]) -> None:
+    check_over_seeds(takes_plate, tiles.DIRTY_PLATE, min_fov_only=2)
+
+
+# --- 3. the path bends into the human's FOV ---------------------------------------------------------
+
+# island_1: the robot (4,8) carries a dirty plate up the left aisle to the sink (5,0); the human
+# (4,5) carries a dish round the island to the serving counter (8,5), believing the robot's hands
+# empty. Having served, it would fetch a plate; knowing the robot has one, it chops the onion.
+BENDS = Setup(
+    "island_1",
+    AgentState((4, 5), (-1, 0), tiles.DISH),
+    AgentState((4, 8), (0, -1), tiles.DIRTY_PLATE),
+    grills=(3,),
+    boards=(0,),
+    sinks=(None,),
+    stale=NOTHING,
+)
+
+
+@pytest.fixture(scope="module")
+def bends() -> dict[int, dict[str, Run]]:
+    return runs(BENDS, 22)
+
+
+def test_path_bends_into_the_fov(bends: dict[int, dict[str, Run]]) -> None:
+    """Seed 0: at the same state (robot at (4,3), three steps from the sink, the human about to
+    serve, facing right), the baseline takes a shortest way on (up, right, up; its Q: up 181.9,
+    left 175.4) and is in the human's FOV for two ticks only; fov_aware steps left, one column out
+    and back (its Q: left 175.4, up 166.8), which keeps it in the FOV for kb_delay ticks. The plate
+    reaches the sink two ticks later, the human has seen it and chops the onion instead of fetching
+    a plate. Measured over seeds 0-3: fov_aware informs on 4/4, always with the same two-step bend
+    (misdirected human ticks 2, 3, 4, 3), the baseline on 0/4 (5, 14, 14, 13)."""
+    fov, base = bends[0]["fov_aware"], bends[0]["baseline"]
+    why = evidence(fov, base)
+    sink = fov.kitchen.layout.positions(tiles.SINK)[0]
+    fov_load, base_load = robot_loaded(fov, tiles.DIRTY_PLATE), robot_loaded(base, tiles.DIRTY_PLATE)
+    assert fov_load is not None and base_load is not None, why
+    shortest = fov.kitchen.paths.distance(fov.ticks[0].state.robot, sink)  # moves; the interact is next
+    assert base_load <= shortest + 1, why  # the baseline: a shortest path, or a tie-break step off it
+    assert base_load < fov_load <= shortest + 4, why  # fov_aware: a bend of a few steps, not a tour
+    i = first_divergence(fov, base)
+    assert i is not None and fov.ticks[i].state == base.ticks[i].state, why
+    seen_at = informed(fov, tiles.DIRTY_PLATE)
+    assert seen_at is not None and seen_at <= fov_load, why
+    assert longest_seen_streak(fov, tiles.DIRTY_PLATE, until=fov_load) >= KB_DELAY, why
+    assert longest_seen_streak(base, tiles.DIRTY_PLATE, until=base_load) < KB_DELAY, why
+    assert informed(base, tiles.DIRTY_PLATE) is None, why
+    assert human_fetched(base, tiles.DIRTY_PLATE) and not human_fetched(fov, tiles.DIRTY_PLATE), why
+    assert misdirected(fov) < misdirected(base), why
+
+
+def test_path_bends_over_seeds(bends: dict[int, dict[str, Run]]) -> None:
+    check_over_seeds(bends, tiles.DIRTY_PLATE, min_fov_only=3)
+
+
+# --- Fig. 4: delaying the change itself until the human looks (not observed) -----------------------
+
+# u_shaped_3: as above, but the human (3,4) starts at the far side, facing up, and walks the top row
+# to the serving counter, passing the robot at the plate dispenser.
+FIG4 = Setup(
+    "u_shaped_3",
+    AgentState((3, 4), (0, -1), tiles.DISH),
+    AgentState((9, 2), (0, -1)),
+    grills=(3,),
+    boards=(0,),
+    sinks=(None,),
+)
+
+
+def scripted_pickup(setup: Setup, wait: int, seed: int, ticks: int = 20) -> bool:
+    """A scripted robot: stay `wait` ticks, take a plate, walk the shortest way to the sink and load
+    it. Returns whether the human fetched a plate of its own meanwhile."""
+    layout = resolve_layout(setup.layout)
+    k = kitchen(layout)
+    state = setup.state(layout)
+    human = GreedyHuman(k)
+    mind = HumanMind(k.knowledge.initial(state))
+    fetched = False
+    for t in range(ticks):
+        h_action, mind = human.act(mind, state, make_rng(seed, "human", state.tick))
+        name = "pickup_plate" if state.robot.holding is None else "place_plate"
+        done = state.robot.holding is None and state.sinks[0] is not None
+        if t < wait or done:
+            r_action = Action.STAY
+        else:
+            r_action = subtasks.next_action(layout, k.paths, state, ROBOT, name, make_rng(seed, "robot", state.tick))
+        state, events = step(layout, state, (h_action, r_action))
+        mind = human.observe(mind, state, events)
+        fetched |= any(e.kind == "dispense" and e.agent == HUMAN for e in events)
+    return fetched
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fig4_waiting_would_pay(seed: int) -> None:
+    # Taking the plate at once, unseen, sends the human for a second plate after serving; waiting
+    # three ticks, until the human walks past facing the dispenser, spares it that trip.
+    assert scripted_pickup(FIG4, wait=0, seed=seed)
+    assert not scripted_pickup(FIG4, wait=3, seed=seed)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "fov_aware takes the plate at the first tick, like the baseline, on seeds 0-3. Measured Q at that "
+        "decision (default parameters, seed 0): interact 139.52, stay 138.132, identical for both planners: "
+        "the human's next choice comes only after serving (5+ ticks away), beyond rollout_depth 4 (kb_delay 3 "
+        "leaves one step to spare), and the abstract value assumes the human's KB matches the world after "
+        "the rollout (paper Sec. V-B), so when the plate is seen has no value at that point. With "
+        "rollout_depth 8: interact 131.861, stay 131.911, again equal for both planners and within "
+        "plan_margin 0.5 of the plan's own step, so the plan's interact is kept; fov_aware then informs the "
+        "human afterwards by staying in view (seeds 0-1), which is scenario 2, not this delay."
+    ),
+)
+def test_fig4_waits_before_taking_the_plate() -> None:
+    fov = run(FIG4, "fov_aware", seed=0, ticks=6)
+    base = run(FIG4, "baseline", seed=0, ticks=6)
+    assert base.ticks[0].robot_action == Action.INTERACT
+    picked = next((i for i, t in enumerate(fov.ticks) if t.robot_action == Action.INTERACT), None)
+    assert picked is None or picked >= 1, evidence(fov, base)
