@@ -224,7 +224,7 @@ class TrialManager:
         for conns in self.spectators.values():
             for conn in conns:
                 conn.close(1012, "server restart")
-        await asyncio.to_thread(self.pool.shutdown)
+        await self.pool.shutdown()
 
     def _known_specs(self) -> tuple[PolicySpec, ...]:
         specs: set[PolicySpec] = set()
@@ -599,7 +599,6 @@ class TrialManager:
             return None, None, "cancelled"
         exc = future.exception()
         if exc is not None:
-            self.pool.note_failure(exc)
             log.warning("trial %s: planner failed: %r", live.trial_id, exc)
             return None, None, f"{type(exc).__name__}: {exc}"[:500]
         result = future.result()

@@ -5,25 +5,35 @@ static kitchen and policy, which it builds once per `PolicySpec` and caches. The
 each trial's planner memory and sends it with every request. Workers are spawned (not forked:
 the server process has threads and open database connections).
 
+Why not concurrent.futures.ProcessPoolExecutor: it moves every call through two helper threads
+in the server process, and each hand-over costs the tick loop a GIL switch (measured: about 0.3
+ms of server CPU per decision and sub-millisecond stalls per tick). Here each worker has one
+pipe; the event loop writes requests itself and reads answers with `add_reader`, no threads.
+At most two requests are in a worker's pipe; the rest wait in the server, where a request whose
+deadline passed is answered `None` without being sent.
+
 Budget: the planner gets `Budget(seconds, clock=time.perf_counter)` with seconds = the study's
 per-decision budget, cut to what is left before the trial's deadline (an absolute
-time.monotonic() value, the same clock in every process on one machine). A request that waited
-in the queue past its deadline is answered at once with `None`: the tick it was for is gone.
+time.monotonic() value, the same clock in every process on one machine). A request that reaches
+a worker after its deadline is answered `None` at once: the tick it was for is gone.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import itertools
 import json
 import logging
 import multiprocessing
 import os
 import threading
 import time
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 from functools import cache
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +46,8 @@ from steakhouse.perception.fov import FovConfig
 from steakhouse.server.game.trial_runner import DecisionRequest, DecisionResult
 
 log = logging.getLogger(__name__)
+
+PIPELINE_DEPTH = 2  # requests in one worker's pipe at once
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,8 +87,7 @@ class PolicySpec:
 
     def budget_seconds(self) -> float | None:
         """The study's per-decision budget, if its planner parameters give one."""
-        params = self.params
-        value = params.get("budget_ms")
+        value = self.params.get("budget_ms")
         if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
             return float(value) / 1000.0
         return None
@@ -94,24 +105,25 @@ def build_kitchen(spec: PolicySpec) -> Kitchen:
         return kitchen(layout, FovConfig(degrees=spec.fov_degrees), max(1, spec.kb_delay))
 
 
+# -- the worker process ------------------------------------------------------------------------
 @cache
 def _policy(spec: PolicySpec) -> RobotPolicy:
     return make_policy(spec.planner, build_kitchen(spec), spec.params)
 
 
-def _warm(specs: tuple[PolicySpec, ...]) -> None:
-    """Worker initializer: build the known kitchens and policies before the first trial."""
-    for spec in specs:
-        try:
-            _policy(spec)
-        except Exception:  # a bad spec fails again, loudly, on its first decision
-            continue
+def _prepare(spec: PolicySpec) -> str | None:
+    """Build (and cache) the policy: None, or why the planner cannot start."""
+    try:
+        _policy(spec)
+    except Exception as exc:
+        return f"{type(exc).__name__}: {exc}"
+    return None
 
 
 def decide(
     spec: PolicySpec, request: DecisionRequest, budget_s: float | None, deadline: float
 ) -> DecisionResult | None:
-    """Runs in a worker. `deadline` is absolute, on time.monotonic()."""
+    """One decision (in a worker). `deadline` is absolute, on time.monotonic()."""
     remaining = deadline - time.monotonic()
     if remaining <= 0:
         return None
@@ -130,20 +142,49 @@ def decide(
     return DecisionResult(request.tick, decision.action, decision.memory, dict(decision.info), elapsed_ms)
 
 
-def _prepare(spec: PolicySpec) -> str | None:
-    """Build (and cache) the policy in a worker: None, or why the planner cannot start. The
-    short sleep spreads one `prepare`'s calls over the workers instead of one idle worker
-    taking them all."""
-    try:
-        _policy(spec)
-    except Exception as exc:
-        return f"{type(exc).__name__}: {exc}"
-    time.sleep(0.02)
-    return None
+def worker_main(conn: Connection, warm: tuple[PolicySpec, ...]) -> None:
+    """A worker's whole life: build the warm specs, say ready, answer requests until None."""
+    problems = {spec: problem for spec in warm if (problem := _prepare(spec))}
+    conn.send(("ready", None, problems))
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        kind, job_id, *args = message
+        try:
+            answer: Any = decide(*args) if kind == "decide" else _prepare(*args)
+            conn.send((job_id, "ok", answer))
+        except Exception as exc:  # a planner bug fails this decision, not the worker
+            conn.send((job_id, "error", f"{type(exc).__name__}: {exc}"[:500]))
+
+
+# -- the server side ---------------------------------------------------------------------------
+class PlannerError(RuntimeError):
+    """A decision failed in the worker (the planner raised) or the worker died."""
 
 
 class PlannerConfigError(ValueError):
     pass
+
+
+@dataclass
+class _Job:
+    message: tuple[Any, ...]
+    future: asyncio.Future[Any]
+    deadline: float | None = None  # decisions only: skipped unsent once it has passed
+
+
+@dataclass
+class _Worker:
+    process: BaseProcess
+    conn: Connection
+    ready: asyncio.Future[dict[PolicySpec, str]]
+    inflight: dict[int, _Job] = field(default_factory=dict)
+    own: deque[_Job] = field(default_factory=deque)  # jobs for this worker only (prepare)
+    alive: bool = True
 
 
 def default_workers() -> int:
@@ -151,41 +192,78 @@ def default_workers() -> int:
 
 
 class PlannerPool:
-    """A process pool for decisions; recreated if a worker dies."""
-
     def __init__(self, workers: int | None = None, warm: tuple[PolicySpec, ...] = ()) -> None:
         self.workers = workers or default_workers()
         self.warm = warm  # built by every worker when it starts (set before start())
-        self._checked: dict[PolicySpec, str | None] = {}  # spec -> why it cannot start, or None
-        self._executor: ProcessPoolExecutor | None = None
         self.restarts = 0
+        self._ctx = multiprocessing.get_context("spawn")
+        self._pool: list[_Worker] = []
+        self._backlog: deque[_Job] = deque()
+        self._ids = itertools.count()
+        self._checked: dict[PolicySpec, str | None] = {}  # spec -> why it cannot start, or None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._closed = False
 
-    def _make(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(
-            max_workers=self.workers,
-            mp_context=multiprocessing.get_context("spawn"),
-            initializer=_warm,
-            initargs=(self.warm,),
-        )
-
+    # -- lifecycle -------------------------------------------------------------------------
     def start(self) -> None:
-        if self._executor is None:
-            self._executor = self._make()
+        """Spawn the workers (idempotent; call from the event loop)."""
+        if self._pool or self._closed:
+            return
+        self._loop = asyncio.get_running_loop()
+        self._pool = [self._spawn() for _ in range(self.workers)]
+
+    def _spawn(self) -> _Worker:
+        assert self._loop is not None
+        parent, child = self._ctx.Pipe(duplex=True)
+        process = self._ctx.Process(target=worker_main, args=(child, self.warm), daemon=True, name="planner")
+        process.start()
+        child.close()  # so the worker's death shows here as end-of-file
+        worker = _Worker(process=process, conn=parent, ready=self._loop.create_future())
+        self._loop.add_reader(parent.fileno(), self._readable, worker)
+        return worker
 
     async def ready(self) -> None:
-        """Wait until every worker has started and built the warm specs (checking each)."""
+        """Wait until every worker has started and built the warm specs."""
         self.start()
-        assert self._executor is not None
-        loop = asyncio.get_running_loop()
-        await asyncio.gather(
-            *(loop.run_in_executor(self._executor, time.sleep, 0.05) for _ in range(self.workers))
-        )
-        for spec in self.warm:
-            self._checked[spec] = await loop.run_in_executor(self._executor, _prepare, spec)
+        for worker in list(self._pool):
+            problems = await worker.ready
+            for spec in self.warm:
+                self._checked.setdefault(spec, problems.get(spec))
 
     def problems(self) -> dict[PolicySpec, str]:
         """Specs checked so far whose planner cannot start, and why."""
         return {spec: problem for spec, problem in self._checked.items() if problem}
+
+    async def shutdown(self) -> None:
+        """Stop the workers (a decision in progress ends within its budget), failing what waits."""
+        self._closed = True
+        for worker in self._pool:
+            self._retire(worker, PlannerError("the planner pool is shutting down"))
+            with contextlib.suppress(OSError, ValueError):
+                worker.conn.send(None)
+        for worker in self._pool:
+            await asyncio.to_thread(worker.process.join, 5.0)
+            if worker.process.is_alive():
+                worker.process.kill()
+            with contextlib.suppress(OSError):
+                worker.conn.close()
+        for job in self._backlog:
+            if not job.future.done():
+                job.future.set_exception(PlannerError("the planner pool is shutting down"))
+        self._backlog.clear()
+        self._pool = []
+
+    # -- requests --------------------------------------------------------------------------
+    def submit(
+        self, spec: PolicySpec, request: DecisionRequest, budget_s: float | None, deadline: float
+    ) -> asyncio.Future[DecisionResult | None]:
+        """A decision; the future gets its result, None (too late), or a PlannerError."""
+        self.start()
+        assert self._loop is not None
+        job = _Job(("decide", next(self._ids), spec, request, budget_s, deadline), self._loop.create_future(), deadline)
+        self._backlog.append(job)
+        self._pump()
+        return job.future
 
     async def prepare(self, spec: PolicySpec) -> None:
         """Make sure the trial's policy is built in every worker before its first tick, so the
@@ -193,45 +271,86 @@ class PlannerPool:
         (e.g. parameters it does not take)."""
         if spec not in self._checked:
             self.start()
-            assert self._executor is not None
-            loop = asyncio.get_running_loop()
-            answers = await asyncio.gather(
-                *(loop.run_in_executor(self._executor, _prepare, spec) for _ in range(self.workers))
-            )
-            self._checked[spec] = next((a for a in answers if a), None)
+            assert self._loop is not None
+            futures = []
+            for worker in self._pool:
+                job = _Job(("prepare", next(self._ids), spec), self._loop.create_future())
+                worker.own.append(job)
+                futures.append(job.future)
+            self._pump()
+            answers = await asyncio.gather(*futures, return_exceptions=True)
+            self._checked[spec] = next((str(a) for a in answers if a), None)
         problem = self._checked[spec]
         if problem:
             raise PlannerConfigError(problem)
 
-    def submit(
-        self, spec: PolicySpec, request: DecisionRequest, budget_s: float | None, deadline: float
-    ) -> asyncio.Future[DecisionResult | None]:
-        self.start()
-        assert self._executor is not None
+    def _pump(self) -> None:
+        """Send waiting jobs to workers with room in their pipe."""
+        now = time.monotonic()
+        for worker in self._pool:
+            while worker.alive and len(worker.inflight) < PIPELINE_DEPTH:
+                job = worker.own.popleft() if worker.own else self._next_job(now)
+                if job is None:
+                    break
+                try:
+                    worker.conn.send(job.message)
+                except (OSError, ValueError) as exc:
+                    job.future.set_exception(PlannerError(f"planner worker unreachable: {exc}"))
+                    self._died(worker)
+                    break
+                worker.inflight[job.message[1]] = job
+
+    def _next_job(self, now: float) -> _Job | None:
+        while self._backlog:
+            job = self._backlog.popleft()
+            if job.future.done():  # cancelled by the tick that no longer needs it
+                continue
+            if job.deadline is not None and job.deadline <= now:
+                job.future.set_result(None)
+                continue
+            return job
+        return None
+
+    def _readable(self, worker: _Worker) -> None:
         try:
-            cf: Future[DecisionResult | None] = self._executor.submit(decide, spec, request, budget_s, deadline)
-        except BrokenProcessPool:
-            self._restart()
-            assert self._executor is not None
-            cf = self._executor.submit(decide, spec, request, budget_s, deadline)
-        return asyncio.wrap_future(cf)
+            while worker.conn.poll():
+                job_id, status, answer = worker.conn.recv()
+                if job_id == "ready":
+                    if not worker.ready.done():
+                        worker.ready.set_result(answer)
+                    continue
+                job = worker.inflight.pop(job_id, None)
+                if job is None or job.future.done():
+                    continue
+                if status == "ok":
+                    job.future.set_result(answer)
+                else:
+                    job.future.set_exception(PlannerError(answer))
+        except (EOFError, OSError):
+            self._died(worker)
+            return
+        self._pump()
 
-    def note_failure(self, exc: BaseException) -> None:
-        """Called with a decision's exception: a dead worker breaks the pool, so replace it
-        (once: every trial waiting on the broken pool reports the same failure)."""
-        if isinstance(exc, BrokenProcessPool) and getattr(self._executor, "_broken", True):
-            self._restart()
+    def _retire(self, worker: _Worker, error: Exception) -> None:
+        if self._loop is not None and worker.alive:
+            with contextlib.suppress(Exception):
+                self._loop.remove_reader(worker.conn.fileno())
+        worker.alive = False
+        for job in [*worker.inflight.values(), *worker.own]:
+            if not job.future.done():
+                job.future.set_exception(error)
+        worker.inflight.clear()
+        worker.own.clear()
+        if not worker.ready.done():
+            worker.ready.set_result({})
 
-    def _restart(self) -> None:
-        log.error("planner pool broken (a worker died); starting a new one")
-        old, self._executor = self._executor, self._make()
+    def _died(self, worker: _Worker) -> None:
+        if not worker.alive or self._closed:
+            return
+        log.error("planner worker %s died (exit code %s); starting another", worker.process.pid, worker.process.exitcode)
+        self._retire(worker, PlannerError("the planner worker died"))
+        with contextlib.suppress(OSError):
+            worker.conn.close()
+        self._pool[self._pool.index(worker)] = self._spawn()
         self.restarts += 1
-        if old is not None:
-            old.shutdown(wait=False, cancel_futures=True)
-
-    def shutdown(self) -> None:
-        """Stop the workers, waiting for them (a decision in progress ends within its budget), so
-        none is left behind and the pool's semaphores are released."""
-        if self._executor is not None:
-            self._executor.shutdown(wait=True, cancel_futures=True)
-            self._executor = None
+        self._pump()
