@@ -71,5 +71,8 @@ def run(args: argparse.Namespace) -> int:
         # The app's own logging config stays; uvicorn adds its access log.
         log_config=None,
         timeout_graceful_shutdown=5,
+        # Game messages are tiny (the game refuses over 4 KiB with an `error`); a frame above
+        # this is not even read into memory: uvicorn closes that socket (1009), the trial pauses.
+        ws_max_size=64 * 1024,
     )
     return 0
