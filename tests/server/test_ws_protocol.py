@@ -266,3 +266,23 @@ def test_the_bots_command_plays_participants_to_their_completion_codes(ws_server
         assert [t["layout"] for t in report["trials"]] in (["practice", "island_1"], ["island_1", "practice"])
         assert all(t["frames"] > 0 and t["end"]["status"] == "done" for t in report["trials"])
         assert report["questionnaires"] == 2
+
+
+def test_a_huge_message_closes_only_that_socket_and_the_trial_resumes(ws_server: LiveServer) -> None:
+    entry = enter_and_consent(ws_server, "wstest", _pid())
+    trial = entry["trials"][0]["trial_id"]
+    url = trial_ws(ws_server, trial, entry["token"])
+
+    async def go() -> None:
+        ws = await open_socket(url)
+        await recv_type(ws, "frame")
+        await ws.send(json.dumps({"type": "ping", "pad": "x" * 200_000}))
+        code, _ = await closed(ws)
+        assert code == 1009  # message too big: refused before it was read
+        again = await open_socket(url)
+        frame = await recv_type(again, "frame")
+        later = await frame_at_least(again, frame["tick"] + 2)
+        assert later["status"] == "running"
+        await again.close()
+
+    asyncio.run(go())
