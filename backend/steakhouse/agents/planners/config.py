@@ -30,7 +30,7 @@ class Rewards(BaseModel):
 class PlannerConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    n_rollouts: int = Field(4, ge=1, le=256, description="random trajectories per robot action and believed subtask")
+    n_rollouts: int = Field(4, ge=1, le=256, description="trajectories per robot action and believed subtask (plan, stay, then random)")
     rollout_depth: int = Field(4, ge=1, le=32, description="length n of each trajectory (a, a1..an-1)")
     explore: float = Field(0.3, ge=0, le=1, description="chance that a continuation step is random rather than planned")
     abstract_depth: int = Field(12, ge=1, le=60, description="most subtask completions looked ahead in the abstract search")

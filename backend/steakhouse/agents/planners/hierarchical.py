@@ -9,11 +9,12 @@ Each decision:
   2-3. value each reached state's abstract state by the look-ahead of abstract.py;
   4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break.
 
-Continuations a1..an-1 explore: each step is uniformly random with probability `explore`, else
-the next step toward the robot's best subtask from the abstract search (so a trajectory keeps
-its purpose and the first action's effect is not washed out). They use common random numbers:
-round r draws one continuation and one tie-break seed, shared by all six first actions, so Q
-differences come from the actions and not from sampling noise. The work is anytime: rounds of (r, all actions) run until n_rollouts or
+Continuations a1..an-1: round 0 follows the robot's best subtask from the abstract search,
+round 1 stays put (lingering in the human's view is how the robot informs), later rounds explore
+(each step uniformly random with probability `explore`, else the plan's next step). The robot
+picks its own continuation, so Q(b, a) is the best round's value; within a round the frequencies
+over the human's stochastic moves give T. Rounds use common random numbers: one continuation and
+one tie-break seed shared by all six first actions, so Q differences come from the actions. The work is anytime: rounds of (r, all actions) run until n_rollouts or
 the budget, and the answer uses the completed rounds (the plan's next step if none finished).
 The robot follows its plan's next step unless another action's Q is higher by `plan_margin`.
 
@@ -39,7 +40,7 @@ from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.agents.planners.rollout import rollout
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event
-from steakhouse.domain.state import ACTIONS, ROBOT, AgentState, WorldState
+from steakhouse.domain.state import ACTIONS, ROBOT, Action, AgentState, WorldState
 from steakhouse.perception.fov import FovConfig
 from steakhouse.perception.knowledge import KnowledgeBase
 
@@ -125,13 +126,9 @@ class HierarchicalPlanner:
         rounds = 0
         budget_hit = False
         plan = self.valuer.plan(state, believed[0][0])
-        for _ in range(n_rounds):
-            # Common random numbers: one continuation and one tie-break seed per round, shared by
-            # all first actions. Each continuation step is random with probability `explore`,
-            # otherwise the next step toward the robot's current best subtask.
-            draws = rng.integers(len(ACTIONS), size=cfg.rollout_depth - 1)
-            random_step = rng.random(cfg.rollout_depth - 1) < cfg.explore
-            cont = [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
+        q = np.full(len(ACTIONS), -np.inf)
+        for r in range(n_rounds):
+            cont = self._continuation(r, rng)
             seed = int(rng.integers(2**32))
             round_q = np.zeros(len(ACTIONS))
             for ai, first in enumerate(ACTIONS):
@@ -142,14 +139,14 @@ class HierarchicalPlanner:
                     )
                     v = self.valuer.value(end.state, end.subtask)
                     round_q[ai] += weight * (end.reward + end.discount * v)
-            q += round_q
+            # The robot chooses its own continuation, so an action is worth its best one.
+            q = np.maximum(q, round_q)
             rounds += 1
             if over():
                 budget_hit = rounds < n_rounds
                 break
         plan_action = subtasks.next_action(k.layout, k.paths, state, ROBOT, plan, rng)
         if rounds:
-            q /= rounds
             # Deviate from the plan's own next step only for a clear gain: near-ties between
             # actions are sampling noise, and following the plan keeps the robot purposeful.
             if q[plan_action] >= q.max() - cfg.plan_margin:
@@ -172,6 +169,19 @@ class HierarchicalPlanner:
             "model_kb_gap": self.kitchen.knowledge.gap(memory.kb, state),
         }
         return Decision(action, memory, info)
+
+    def _continuation(self, r: int, rng: np.random.Generator) -> list[Action | None]:
+        """Round r's continuation a1..an-1 (None = the next step of the plan). Round 0 follows the
+        plan, round 1 holds still (lingering where the human can see the robot), later rounds
+        explore: each step random with probability `explore`, else the plan's next step."""
+        n = self.cfg.rollout_depth - 1
+        if r == 0:
+            return [None] * n
+        if r == 1:
+            return [Action.STAY] * n
+        draws = rng.integers(len(ACTIONS), size=n)
+        random_step = rng.random(n) < self.cfg.explore
+        return [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
 
     def _believed(self, belief: np.ndarray) -> list[tuple[str, float]]:
         idx = [i for i in np.argsort(-belief) if belief[i] >= self.cfg.belief_threshold]
