@@ -8,7 +8,7 @@ so a difference in outcome comes from the human model alone.
 
 What is asserted is the outcome the behaviour exists for (the human learns what the robot holds in
 time and so skips a redundant trip) plus the motion that gets it there (a deviation, a wait in
-view, a bend), per seed and over a few seeds. Measured with the planner at commit 1147f75; the
+view, a bend), per seed and over a few seeds. Measured with the planner at commit f581cf8; the
 per-seed rates and Q values are in each test's docstring.
 
 The paper's Fig. 4 variant — delaying the change itself (the plate pickup) until the human looks —
@@ -208,11 +208,13 @@ def alongside() -> dict[int, dict[str, Run]]:
 
 
 def test_walks_alongside_to_show_the_onion(alongside: dict[int, dict[str, Run]]) -> None:
-    """Seed 0: fov_aware turns away from the board to walk beside the human, inside its FOV, for
-    kb_delay ticks; the human learns about the onion and goes for a plate instead. The baseline
-    walks straight to the board out of sight, and the human fetches an onion nobody needs.
-    Measured over seeds 0-3: fov_aware informs the human on 4/4 (misdirected human ticks 4, 4, 4,
-    3), the baseline on 0/4 (12 each)."""
+    """Seed 0: at the first tick the baseline heads for the board (left; its Q: left 60.7, stay
+    60.3); fov_aware holds its ground where the human, walking right along row 2, will pass (Q stay
+    69.2, left 60.7), stepping off its way and back, so it is in the human's FOV with the onion for
+    kb_delay ticks; the human learns about the onion and goes for a plate instead, and the robot
+    then takes the onion to the board. The baseline reaches the board unseen and the human fetches
+    an onion nobody needs. Measured over seeds 0-3: fov_aware informs the human on 4/4
+    (misdirected human ticks 4, 4, 4, 3), the baseline on 0/4 (12 each)."""
     fov, base = alongside[0]["fov_aware"], alongside[0]["baseline"]
     why = evidence(fov, base)
     board = fov.kitchen.layout.positions(tiles.BOARD)[0]
@@ -247,19 +249,21 @@ def check_over_seeds(pairs: dict[int, dict[str, Run]], obj: str, min_fov_only: i
     assert sum(o["fov_aware"][1] for o in outcome.values()) < sum(o["baseline"][1] for o in outcome.values()), outcome
 
 
-# --- 2. waits in the human's view after taking a plate ---------------------------------------------
+# --- 2. lingers in the human's view after taking a plate ------------------------------------------
 
-# u_shaped_3: the robot stands at the plate dispenser (9,1); the human (9,6) carries a finished dish
-# up to the serving counter (11,2), walking toward the robot. After serving, its greedy rule takes
-# a plate if it believes the robot holds none (the sink is empty, the grill cooking); knowing the
-# robot has one, it chops the onion waiting on the board instead.
+# u_shaped_3: the robot has just taken a dirty plate at the dispenser (9,1) and stands below it; the
+# human (9,6) carries a finished dish up to the serving counter (11,2), walking toward the robot,
+# and has not seen the plate. After serving, its greedy rule takes a plate if it believes the robot
+# holds none (the sink is empty, the grill cooking); knowing the robot has one, it chops the onion
+# waiting on the board instead.
 TAKES_PLATE = Setup(
     "u_shaped_3",
     AgentState((9, 6), (1, 0), tiles.DISH),
-    AgentState((9, 2), (0, -1)),
+    AgentState((9, 2), (0, -1), tiles.DIRTY_PLATE),
     grills=(3,),
     boards=(0,),
     sinks=(None,),
+    stale=NOTHING,
 )
 
 
@@ -268,19 +272,23 @@ def takes_plate() -> dict[int, dict[str, Run]]:
     return runs(TAKES_PLATE, 20)
 
 
-def test_waits_in_view_until_the_plate_is_seen(takes_plate: dict[int, dict[str, Run]]) -> None:
-    """Seed 0: both robots take the plate at once. At the same state two ticks later, fov_aware
-    stays where the human, walking toward it, can see it (Q stay 164.2 > left 162.3) while the
-    baseline walks on to the sink (Q left 169.2 > stay 164.2); the human has now watched the robot
-    hold the plate for kb_delay ticks and, having served, chops the onion instead of fetching a
-    second plate, which it does with the baseline. Measured over seeds 0-3: fov_aware informs on
-    3/4 (misdirected human ticks 0, 8, 0, 0), the baseline on 0/4 (6 each)."""
+def test_lingers_in_view_until_the_plate_is_seen(takes_plate: dict[int, dict[str, Run]]) -> None:
+    """Seed 0: two ticks in, at the same state (robot at (8,3) on its way to the sink (2,3), the
+    human at (9,4) walking up toward it), the baseline walks on (left; its Q: left 175.7, up
+    170.3) and leaves the human's FOV; fov_aware steps up, off its way and still in view (Q up
+    170.3, left 164.5), so the human watches it hold the plate for kb_delay ticks and, having
+    served, chops the onion instead of fetching a second plate, which it does with the baseline.
+    Measured over seeds 0-3: fov_aware informs on 3/4 (misdirected human ticks 0, 4, 0, 0), the
+    baseline on 0/4 (6 each)."""
     fov, base = takes_plate[0]["fov_aware"], takes_plate[0]["baseline"]
     why = evidence(fov, base)
+    sink = fov.kitchen.layout.positions(tiles.SINK)[0]
     i = first_divergence(fov, base)
-    assert i is not None, why
-    assert fov.ticks[i].state == base.ticks[i].state  # the same situation, different choices
-    assert fov.ticks[i].robot_action == Action.STAY and fov.ticks[i].robot_seen, why
+    assert i is not None and fov.ticks[i].state == base.ticks[i].state, why  # same situation, other choices
+    here, dist = fov.ticks[i].state.robot.pos, fov.kitchen.paths.distance_from
+    assert dist(fov.ticks[i + 1].state.robot.pos, sink) >= dist(here, sink), why  # no progress: it lingers
+    assert dist(base.ticks[i + 1].state.robot.pos, sink) < dist(here, sink), why  # the baseline walks on
+    assert fov.ticks[i + 1].robot_seen and not base.ticks[i + 1].robot_seen, why
     assert informed(fov, tiles.DIRTY_PLATE) is not None, why
     assert longest_seen_streak(fov, tiles.DIRTY_PLATE) >= KB_DELAY, why
     assert not human_fetched(fov, tiles.DIRTY_PLATE), why
@@ -289,7 +297,7 @@ def test_waits_in_view_until_the_plate_is_seen(takes_plate: dict[int, dict[str, 
     assert misdirected(fov) < misdirected(base), why
 
 
-def test_waits_in_view_over_seeds(takes_plate: dict[int, dict[str, Run]]) -> None:
+def test_lingers_in_view_over_seeds(takes_plate: dict[int, dict[str, Run]]) -> None:
     check_over_seeds(takes_plate, tiles.DIRTY_PLATE, min_fov_only=2)
 
 
@@ -316,12 +324,12 @@ def bends() -> dict[int, dict[str, Run]]:
 
 def test_path_bends_into_the_fov(bends: dict[int, dict[str, Run]]) -> None:
     """Seed 0: at the same state (robot at (4,3), three steps from the sink, the human about to
-    serve, facing right), the baseline takes a shortest way on (up, right, up; its Q: up 181.9,
-    left 175.4) and is in the human's FOV for two ticks only; fov_aware steps left, one column out
-    and back (its Q: left 175.4, up 166.8), which keeps it in the FOV for kb_delay ticks. The plate
-    reaches the sink two ticks later, the human has seen it and chops the onion instead of fetching
-    a plate. Measured over seeds 0-3: fov_aware informs on 4/4, always with the same two-step bend
-    (misdirected human ticks 2, 3, 4, 3), the baseline on 0/4 (5, 14, 14, 13)."""
+    serve, facing right), the baseline takes a shortest way on (up; its Q: up 186.1, left 180.4)
+    and is in the human's FOV for two ticks only; fov_aware steps left, one column out and back
+    (its Q: left 180.4, up 177.9), which keeps it in the FOV for kb_delay ticks. The plate reaches
+    the sink two ticks later, the human has seen it and chops the onion instead of fetching a
+    plate. Measured over seeds 0-3: fov_aware informs on 4/4, always with the same two-step bend
+    (misdirected human ticks 4, 3, 4, 4), the baseline on 0/4 (8, 14, 15, 13)."""
     fov, base = bends[0]["fov_aware"], bends[0]["baseline"]
     why = evidence(fov, base)
     sink = fov.kitchen.layout.positions(tiles.SINK)[0]
@@ -347,8 +355,9 @@ def test_path_bends_over_seeds(bends: dict[int, dict[str, Run]]) -> None:
 
 # --- Fig. 4: delaying the change itself until the human looks (not observed) -----------------------
 
-# u_shaped_3: as above, but the human (3,4) starts at the far side, facing up, and walks the top row
-# to the serving counter, passing the robot at the plate dispenser.
+# u_shaped_3: the robot faces the plate dispenser (9,1), hands empty; the human (3,4), far side, facing
+# up, carries a dish along the top row to the serving counter (11,2), passing the robot; sink empty,
+# grill cooking, an onion on the board (so, knowing the robot has a plate, it would chop).
 FIG4 = Setup(
     "u_shaped_3",
     AgentState((3, 4), (0, -1), tiles.DISH),
@@ -394,13 +403,12 @@ def test_fig4_waiting_would_pay(seed: int) -> None:
     strict=True,
     reason=(
         "fov_aware takes the plate at the first tick, like the baseline, on seeds 0-3. Measured Q at that "
-        "decision (default parameters, seed 0): interact 139.52, stay 138.132, identical for both planners: "
+        "decision (default parameters, seed 0): interact 140.226, stay 140.182, identical for both planners: "
         "the human's next choice comes only after serving (5+ ticks away), beyond rollout_depth 4 (kb_delay 3 "
         "leaves one step to spare), and the abstract value assumes the human's KB matches the world after "
         "the rollout (paper Sec. V-B), so when the plate is seen has no value at that point. With "
-        "rollout_depth 8: interact 131.861, stay 131.911, again equal for both planners and within "
-        "plan_margin 0.5 of the plan's own step, so the plan's interact is kept; fov_aware then informs the "
-        "human afterwards by staying in view (seeds 0-1), which is scenario 2, not this delay."
+        "rollout_depth 8 (seed 0): interact 131.647, stay 131.386, again equal for both planners; fov_aware "
+        "then informs the human afterwards by lingering in view (seed 2), which is scenario 2, not this delay."
     ),
 )
 def test_fig4_waits_before_taking_the_plate() -> None:
