@@ -1,11 +1,12 @@
 """The live trials of one server process: tick loops, sockets, pause/resume, durable logs.
 
-One asyncio task per running trial ticks at the trial's rate. The planner runs in the worker
-pool: a decision for the state after a tick is submitted right after that tick and collected at
-the next one, so it has nearly a whole period; an answer that is not there by then is a deadline
-miss (fallback move). The tick loop never awaits the database or a client: rows collect in
-memory and a flusher writes every trial's new rows and resume point in one transaction at least
-twice a second (asyncio.to_thread), so a crash loses at most about half a second of ticks.
+One asyncio task per running trial ticks at the trial's rate (live.py does one tick). The
+planner runs in the worker pool: a decision for the state after a tick is requested right after
+that tick and collected at the next one, so it has nearly a whole period; an answer that is not
+there by then is a deadline miss (fallback move). The tick loop never awaits the database or a
+client: rows collect in memory and a flusher writes every trial's new rows and resume point in
+one transaction twice a second (asyncio.to_thread), so a crash loses at most about half a
+second of ticks. All database writes of trial data go through one lock, in order.
 
 Disconnect: the trial pauses (the world does not advance) for the study's grace window;
 reconnecting with the same token resumes at the same tick, the pause is recorded on the next
@@ -19,25 +20,20 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import gc
-import json
 import logging
 import sys
 import time
-from dataclasses import dataclass, field
-from datetime import datetime
-from typing import Any
 
-from sqlalchemy.exc import IntegrityError
 from starlette.websockets import WebSocket
 
 from steakhouse.server.game.connection import (
     CLOSE_CONFLICT,
-    CLOSE_FORBIDDEN,
     CLOSE_NOT_FOUND,
     CLOSE_REPLACED,
     CLOSE_UNAUTHORIZED,
     Connection,
 )
+from steakhouse.server.game.live import LiveTrial
 from steakhouse.server.game.messages import (
     InterruptMessage,
     MessageError,
@@ -46,96 +42,19 @@ from steakhouse.server.game.messages import (
     error_message,
     parse_client_message,
 )
-from steakhouse.server.game.metrics import participant_summary, trial_metrics
 from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec, build_kitchen
-from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
-from steakhouse.server.services import flow
-from steakhouse.server.services.auth import authorize_trial, token_matches
-from steakhouse.server.services.catalog import config_of
-from steakhouse.server.services.trial_params import TrialRuntime, trial_runtime
+from steakhouse.server.game.storage import TrialStorage, TrialUnavailable, Write
+from steakhouse.server.game.trial_runner import TrialRunner
+from steakhouse.server.services.auth import token_matches
+from steakhouse.server.services.trial_params import TrialRuntime
 from steakhouse.server.state import AppState
-from steakhouse.sim.episode import state_digest
-from steakhouse.sim.replay import replay
-from steakhouse.store import studies as study_store
 from steakhouse.store import trials as trial_store
-from steakhouse.store.models import Participant
-from steakhouse.store.types import utcnow
-from steakhouse.study.planners import resolve_planner
 
 log = logging.getLogger(__name__)
 
-RUNNING, PAUSED, DONE, ABANDONED, INTERRUPTED = (
-    trial_store.RUNNING,
-    trial_store.PAUSED,
-    trial_store.DONE,
-    trial_store.ABANDONED,
-    trial_store.INTERRUPTED,
-)
+RUNNING, PAUSED, DONE, ABANDONED = trial_store.RUNNING, trial_store.PAUSED, trial_store.DONE, trial_store.ABANDONED
 FLUSH_INTERVAL_S = 0.5
-MAX_EVENTS = 200_000  # above the largest horizon a study config allows
 FINISH_ATTEMPTS = 5
-
-
-class TrialUnavailable(Exception):
-    def __init__(self, code: str, message: str, close_code: int) -> None:
-        super().__init__(message)
-        self.code, self.message, self.close_code = code, message, close_code
-
-
-@dataclass
-class PendingDecision:
-    future: asyncio.Future[DecisionResult | None]
-    tick: int
-    submitted: float
-    answered: float | None = None
-
-
-@dataclass
-class LiveTrial:
-    runtime: TrialRuntime
-    runner: TrialRunner
-    spec: PolicySpec
-    status: str
-    conn: Connection | None = None
-    task: asyncio.Task[None] | None = None
-    grace: asyncio.Task[None] | None = None
-    pending: PendingDecision | None = None
-    rows: list[dict[str, Any]] = field(default_factory=list)
-    pause: dict[str, Any] | None = None  # the pause in progress: reason, started_at, tick
-    pause_records: list[dict[str, Any]] = field(default_factory=list)  # ended pauses, for the next row
-    # Times are time.monotonic(): uvloop's loop.time() has only millisecond resolution, and the
-    # planner workers' deadlines are on this clock too.
-    last_run_at: float = 0.0  # when the running clock was last advanced
-    next_at: float = 0.0  # when the next tick is due
-    generation: int = 0  # bumped per tick-loop start, so a stale loop stops
-    deadline_misses: int = 0
-    # The last tick's robot decision, for the admin live view's latency panel.
-    last_decision: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def trial_id(self) -> str:
-        return self.runtime.trial_id
-
-    @property
-    def period(self) -> float:
-        return 1.0 / self.runtime.tick_hz
-
-    @property
-    def margin(self) -> float:
-        # Time kept between the planner's deadline and the tick, for the answer's trip back.
-        return max(0.003, min(0.02, self.period * 0.1))
-
-
-def _now_iso() -> str:
-    return utcnow().isoformat()
-
-
-def _jsonable(value: Any) -> Any:
-    try:
-        json.dumps(value)
-        return value
-    except (TypeError, ValueError):
-        return json.loads(json.dumps(value, default=str))
 
 
 def tune_for_latency() -> None:
@@ -156,8 +75,8 @@ class TrialManager:
         flush_interval: float = FLUSH_INTERVAL_S,
     ) -> None:
         self.app_state = app_state
-        self.db = app_state.db
         self.settings = app_state.settings
+        self.storage = TrialStorage(app_state.db, app_state.settings, app_state.planner_names)
         self.pool = pool or PlannerPool()
         self.flush_interval = flush_interval
         self.live: dict[str, LiveTrial] = {}
@@ -171,7 +90,11 @@ class TrialManager:
 
     # -- lifecycle -----------------------------------------------------------------------------
     async def start(self) -> None:
-        await self._recover()
+        recovered = await asyncio.to_thread(self.storage.recover)
+        for trial_id, grace_s in recovered:
+            self._dormant[trial_id] = asyncio.create_task(self._dormant_grace(trial_id, grace_s))
+        if recovered:
+            log.info("%d unfinished trials paused, awaiting their participants", len(recovered))
         tune_for_latency()
         self._warming = asyncio.create_task(self._warm_up(), name="planner-warm-up")
         self._flusher = asyncio.create_task(self._flush_forever(), name="trial-flusher")
@@ -180,7 +103,7 @@ class TrialManager:
         """Build every known study's kitchens and policies (here and in each planner worker),
         so the first trials do not pay for it mid-game. In the background: the server answers
         at once, and a trial that starts before this is done waits for it."""
-        specs = await asyncio.to_thread(self._known_specs)
+        specs = await asyncio.to_thread(self.storage.known_specs)
         await asyncio.to_thread(lambda: [build_kitchen(spec) for spec in specs])
         self.pool.warm = specs
         self.pool.start()
@@ -204,8 +127,7 @@ class TrialManager:
                 self._pause(live, "server_stop")
             if live.grace is not None:
                 live.grace.cancel()
-            if live.pending is not None:
-                live.pending.future.cancel()
+            live.drop_decision()
             if live.conn is not None:
                 live.conn.send(error_message("server_restart", "the server is restarting; reconnect to resume"))
                 live.conn.close(1012, "server restart")
@@ -219,81 +141,20 @@ class TrialManager:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._flusher
         for live in list(self.live.values()):
-            with contextlib.suppress(Exception):
-                await self._persist(live, status=PAUSED if live.status == PAUSED else None)
+            if live.status == PAUSED:  # (one ending right now is written by its _finish)
+                with contextlib.suppress(Exception):
+                    await self._persist(live, status=PAUSED)
         for conns in self.spectators.values():
             for conn in conns:
                 conn.close(1012, "server restart")
         await self.pool.shutdown()
 
-    def _known_specs(self) -> tuple[PolicySpec, ...]:
-        specs: set[PolicySpec] = set()
-        available = self.app_state.planner_names
-        with self.db.session() as session:
-            for study in study_store.list_studies(session):
-                version = study_store.current_version(session, study_id=study.id)
-                if version is None:
-                    continue
-                config = config_of(version)
-                cells = [(c.planner, c.layout) for c in config.conditions]
-                if config.practice is not None:
-                    cells.append((config.practice.planner, config.practice.layout))
-                for planner, layout in cells:
-                    try:
-                        resolution = resolve_planner(planner, available)
-                    except ValueError:
-                        continue
-                    params = {} if resolution.substituted else config.planner_params(planner)
-                    specs.add(
-                        PolicySpec.of(
-                            layout=layout,
-                            layouts_dir=self.settings.layouts_dir,
-                            fov_degrees=config.fov_degrees,
-                            kb_delay=config.kb_delay,
-                            planner=resolution.effective,
-                            params=params,
-                        )
-                    )
-        return tuple(sorted(specs, key=lambda s: (s.layout, s.planner, s.params_json)))
-
-    async def _recover(self) -> None:
-        """Trials a crash left 'running' become 'paused'; every paused trial gets its grace window."""
-        rows = await asyncio.to_thread(self._recover_sync)
-        for trial_id, grace_s in rows:
-            self._dormant[trial_id] = asyncio.create_task(self._dormant_grace(trial_id, grace_s))
-        if rows:
-            log.info("recovered %d unfinished trials, paused awaiting reconnect", len(rows))
-
-    def _recover_sync(self) -> list[tuple[str, float]]:
-        found: list[tuple[str, float]] = []
-        with self.db.session() as session:
-            for trial in trial_store.trials_with_status(session, statuses=(RUNNING, PAUSED)):
-                if trial.status == RUNNING:
-                    trial_store.update_trial_progress(session, trial_id=trial.id, status=PAUSED)
-                runtime = trial_runtime(session, trial_id=trial.id)
-                found.append((trial.id, runtime.disconnect_grace_s if runtime else 0.0))
-            session.commit()
-        return found
-
     async def _dormant_grace(self, trial_id: str, grace_s: float) -> None:
         await asyncio.sleep(grace_s)
         self._dormant.pop(trial_id, None)
-        if trial_id in self.live:
-            return
-        async with self._write_lock:
-            await asyncio.to_thread(self._abandon_stored, trial_id)
-
-    def _abandon_stored(self, trial_id: str) -> None:
-        with self.db.session() as session:
-            trial = trial_store.get_trial(session, trial_id=trial_id)
-            if trial is None or trial.status not in (RUNNING, PAUSED):
-                return
-            rows = [e.payload for e in trial_store.list_events(session, trial_id=trial_id, limit=MAX_EVENTS)]
-            metrics = trial_metrics(rows)
-            metrics["pause_log"] = list((trial.last_state or {}).get("pauses", []))
-            trial_store.finish_trial(session, trial_id=trial_id, status=ABANDONED, metrics=metrics)
-            session.commit()
-        log.info("trial %s abandoned: no reconnect within the grace window after restart", trial_id)
+        if trial_id not in self.live:
+            async with self._write_lock:
+                await asyncio.to_thread(self.storage.abandon_stored, trial_id)
 
     # -- participant socket --------------------------------------------------------------------
     async def serve_participant(self, websocket: WebSocket, trial_id: str, token: str | None) -> None:
@@ -303,9 +164,9 @@ class TrialManager:
         live: LiveTrial | None = None
         try:
             try:
-                runtime = await asyncio.to_thread(self._authorize, trial_id, token)
+                runtime = await asyncio.to_thread(self.storage.authorize, trial_id, token)
                 if runtime.status in trial_store.FINISHED:
-                    conn.send(await asyncio.to_thread(self._stored_trial_end, trial_id))
+                    conn.send(await asyncio.to_thread(self.storage.stored_trial_end, trial_id))
                 else:
                     live = await self._attach(runtime, conn)
             except TrialUnavailable as exc:
@@ -320,52 +181,6 @@ class TrialManager:
             conn.close()
             await conn.wait_closed(timeout=1.0)
             conn.cancel()
-
-    def _authorize(self, trial_id: str, token: str | None) -> TrialRuntime:
-        if not token:
-            raise TrialUnavailable("unauthorized", "missing ?token=", CLOSE_UNAUTHORIZED)
-        with self.db.session() as session:
-            trial = authorize_trial(session, trial_id=trial_id, token=token)
-            if trial is None:  # unknown trial or another participant's: the same answer
-                raise TrialUnavailable("forbidden", "this token does not own that trial", CLOSE_FORBIDDEN)
-            if trial.status not in trial_store.FINISHED:
-                participant: Participant = trial.participant
-                if participant.consented_at is None:
-                    raise TrialUnavailable("consent_required", "consent first", CLOSE_CONFLICT)
-                progress = flow.progress(session, participant=participant)
-                if progress.step != "trial" or progress.trial_id != trial_id:
-                    raise TrialUnavailable(
-                        "not_current_trial",
-                        f"this is not the participant's current step (next: {progress.step})",
-                        CLOSE_CONFLICT,
-                    )
-            runtime = trial_runtime(session, trial_id=trial_id, tick_hz_override=self.settings.tick_hz)
-            if runtime is None:
-                raise TrialUnavailable("not_found", "no such trial", CLOSE_NOT_FOUND)
-            return runtime
-
-    def _stored_trial_end(self, trial_id: str) -> dict[str, Any]:
-        with self.db.session() as session:
-            trial = trial_store.get_trial(session, trial_id=trial_id)
-            assert trial is not None
-            last = trial.last_state or {}
-            orders = int((last.get("state") or {}).get("orders", 0))
-            summary = participant_summary(trial.metrics or {}, orders=orders)
-            progress = flow.progress(session, participant=trial.participant)
-            return self._trial_end_message(trial_id, trial.status, trial.last_tick or 0, summary, progress)
-
-    @staticmethod
-    def _trial_end_message(
-        trial_id: str, status: str, tick: int, summary: dict[str, Any], progress: flow.Progress
-    ) -> dict[str, Any]:
-        return {
-            "type": "trial_end",
-            "trial_id": trial_id,
-            "status": status,
-            "tick": tick,
-            "summary": summary,
-            "next": {"step": progress.step, "trial_id": progress.trial_id},
-        }
 
     async def _read_loop(self, websocket: WebSocket, conn: Connection, live: LiveTrial | None) -> None:
         while True:
@@ -412,7 +227,7 @@ class TrialManager:
             if live.grace is not None:
                 live.grace.cancel()
                 live.grace = None
-            conn.send(self._frame(live))
+            conn.send(live.frame())
             if live.status != RUNNING:
                 await self._resume(live)
             return live
@@ -436,57 +251,21 @@ class TrialManager:
                 "planner_unavailable", "the robot for this trial cannot start; please tell the researchers",
                 CLOSE_CONFLICT,
             ) from None
-        max_ticks = runtime.horizon or kitchen.layout.horizon
-        runner = TrialRunner(kitchen, seed=runtime.seed, max_ticks=max_ticks)
-        pause: dict[str, Any] | None = None
+        runner = TrialRunner(kitchen, seed=runtime.seed, max_ticks=runtime.horizon or kitchen.layout.horizon)
+        pause = None
         if runtime.status != trial_store.PENDING:
             try:
-                runner, pause = await asyncio.to_thread(self._rebuild, runtime, runner)
+                runner, pause = await asyncio.to_thread(self.storage.rebuild, runtime, runner)
             except ValueError as exc:
                 log.error("trial %s cannot be resumed: %s", runtime.trial_id, exc)
-                await asyncio.to_thread(self._mark_interrupted, runtime.trial_id)
+                await asyncio.to_thread(self.storage.mark_interrupted, runtime.trial_id)
                 raise TrialUnavailable(
                     "trial_interrupted", "this trial cannot be resumed; its data is kept", CLOSE_CONFLICT
                 ) from None
-        live = LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED, pause=pause)
-        return live
-
-    def _rebuild(self, runtime: TrialRuntime, fresh: TrialRunner) -> tuple[TrialRunner, dict[str, Any]]:
-        """The runner at the last stored tick: from the snapshot, checked by replaying the stored
-        events; from the events alone when the snapshot does not match. ValueError if neither."""
-        with self.db.session() as session:
-            rows = [e.payload for e in trial_store.list_events(session, trial_id=runtime.trial_id, limit=MAX_EVENTS)]
-        snap = runtime.last_state
-        runner = fresh
-        if snap:
-            runner.restore(snap)
-            result = replay(runner.layout, runtime.seed, rows, paths=runner.kitchen.paths)
-            if result.ok and state_digest(result.final) == snap.get("digest") == state_digest(runner.state):
-                pause = dict(snap.get("paused") or {"reason": "server_restart", "started_at": snap.get("saved_at")})
-                pause["tick"] = runner.state.tick
-                return runner, pause
-            log.warning("trial %s: stored resume point does not match its events; rebuilding", runtime.trial_id)
-        rebuilt = TrialRunner.from_rows(fresh.kitchen, seed=runtime.seed, max_ticks=fresh.max_ticks, rows=rows)
-        return rebuilt, {"reason": "server_restart", "started_at": None, "tick": rebuilt.state.tick}
-
-    def _mark_interrupted(self, trial_id: str) -> None:
-        with self.db.session() as session:
-            trial_store.update_trial_progress(session, trial_id=trial_id, status=INTERRUPTED)
-            session.commit()
+        return LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED, pause=pause)
 
     async def _resume(self, live: LiveTrial) -> None:
-        if live.pause is not None:
-            ended = _now_iso()
-            record = {**live.pause, "ended_at": ended}
-            started = live.pause.get("started_at")
-            record["seconds"] = (
-                round((datetime.fromisoformat(ended) - datetime.fromisoformat(started)).total_seconds(), 3)
-                if started
-                else None
-            )
-            live.runner.pauses.append(record)
-            live.pause_records.append(record)
-            live.pause = None
+        live.end_pause()
         live.status = RUNNING
         await self._persist(live, status=RUNNING)
         if live.runner.over:  # ended (time limit) while the participant was away
@@ -494,10 +273,8 @@ class TrialManager:
             return
         now = time.monotonic()
         live.last_run_at, live.next_at = now, now + live.period
-        if live.pending is not None:
-            live.pending.future.cancel()
-            live.pending = None
-        self._submit(live)
+        # Always a fresh request: one made before the pause may have run out of time meanwhile.
+        live.request_decision(self.pool, deadline=live.next_at - live.margin)
         live.generation += 1
         live.task = asyncio.create_task(self._loop(live, live.generation), name=f"trial-{live.trial_id}")
 
@@ -511,11 +288,10 @@ class TrialManager:
 
     def _pause(self, live: LiveTrial, reason: str) -> None:
         live.status = PAUSED
-        live.runner.elapsed_s += max(0.0, time.monotonic() - live.last_run_at)
         live.generation += 1  # a loop that wakes up sees this and stops
         if live.task is not None and not live.task.done() and live.task is not asyncio.current_task():
             live.task.cancel()  # it is asleep between ticks (its only await while running)
-        live.pause = {"reason": reason, "started_at": _now_iso(), "tick": live.runner.state.tick}
+        live.begin_pause(reason)
 
     async def _grace(self, live: LiveTrial) -> None:
         await asyncio.sleep(live.runtime.disconnect_grace_s)
@@ -533,7 +309,9 @@ class TrialManager:
                 if live.status != RUNNING or live.generation != generation:
                     return
                 now = time.monotonic()
-                self._tick(live, now, max(0.0, now - live.next_at) * 1000.0)
+                lateness_ms = max(0.0, now - live.next_at) * 1000.0
+                live.tick(self.pool, now, lateness_ms)
+                self._broadcast_admin(live, lateness_ms=lateness_ms)
                 if live.runner.over:
                     await self._finish(live, DONE)
                     return
@@ -550,76 +328,13 @@ class TrialManager:
                     live.conn.send(error_message("server_error", "the trial stopped on a server error"))
                     live.conn.close(1011, "server error")
 
-    def _tick(self, live: LiveTrial, now: float, lateness_ms: float) -> None:
-        runner = live.runner
-        runner.elapsed_s += max(0.0, now - live.last_run_at)
-        live.last_run_at = now
-        limit = live.runtime.time_limit_s
-        time_up = limit is not None and runner.elapsed_s >= limit
-        result, planner_ms, error = self._collect(live)
-        robot = runner.robot_move(result, planner_ms=planner_ms, error=error)
-        human = runner.human_move()
-        extra: dict[str, Any] = {}
-        if live.pause_records:
-            extra["pauses"], live.pause_records = live.pause_records, []
-        if robot.deadline_miss:
-            live.deadline_misses += 1
-        row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
-        row["robot_info"] = _jsonable(row["robot_info"])
-        live.rows.append({"tick": row["tick"], "payload": row})
-        live.last_decision = {k: row[k] for k in ("planner_ms", "planner_compute_ms", "deadline_miss", "fallback")}
-        if not runner.over:
-            self._submit(live, deadline=live.next_at + live.period - live.margin)
-        if live.conn is not None:
-            live.conn.send(self._frame(live))
-        self._broadcast_admin(live, lateness_ms=lateness_ms)
-
-    def _submit(self, live: LiveTrial, deadline: float | None = None) -> None:
-        request = live.runner.decision_request()
-        if deadline is None:
-            deadline = live.next_at - live.margin
-        future = self.pool.submit(live.spec, request, live.spec.budget_seconds(), deadline)
-        pending = PendingDecision(future=future, tick=request.tick, submitted=time.monotonic())
-
-        def answered(_: asyncio.Future[DecisionResult | None], p: PendingDecision = pending) -> None:
-            p.answered = time.monotonic()
-
-        future.add_done_callback(answered)
-        live.pending = pending
-
-    def _collect(self, live: LiveTrial) -> tuple[DecisionResult | None, float | None, str | None]:
-        pending, live.pending = live.pending, None
-        if pending is None:
-            return None, None, "no decision requested"
-        future = pending.future
-        if not future.done():
-            future.cancel()  # still queued: dropped; already running: its answer is ignored
-            return None, None, None
-        if future.cancelled():
-            return None, None, "cancelled"
-        exc = future.exception()
-        if exc is not None:
-            log.warning("trial %s: planner failed: %r", live.trial_id, exc)
-            return None, None, f"{type(exc).__name__}: {exc}"[:500]
-        result = future.result()
-        if result is None or result.tick != live.runner.state.tick:
-            return None, None, None
-        answered = pending.answered if pending.answered is not None else pending.submitted
-        return result, (answered - pending.submitted) * 1000.0, None
-
-    def _frame(self, live: LiveTrial) -> dict[str, Any]:
-        status = "done" if live.runner.over else "running"
-        return live.runner.frame(status=status, time_limit_s=live.runtime.time_limit_s)
-
     # -- the end -------------------------------------------------------------------------------
     async def _finish(self, live: LiveTrial, status: str) -> None:
         live.status = status
         live.generation += 1
         if live.grace is not None and asyncio.current_task() is not live.grace:
             live.grace.cancel()
-        if live.pending is not None:
-            live.pending.future.cancel()
-            live.pending = None
+        live.drop_decision()
         extra = {
             "pause_log": list(live.runner.pauses),
             "memory_restored": live.runner.memory_restored,
@@ -627,13 +342,19 @@ class TrialManager:
         }
         for attempt in range(FINISH_ATTEMPTS):
             async with self._write_lock:
-                rows, live.rows = live.rows, []
-                snapshot = self._snapshot(live)
+                write = live.take_write()
                 try:
-                    message = await asyncio.to_thread(self._finish_sync, live, rows, snapshot, status, extra)
+                    message = await asyncio.to_thread(
+                        self.storage.finish,
+                        write,
+                        participant_id=live.runtime.participant_id,
+                        status=status,
+                        orders=live.runner.state.orders,
+                        extra=extra,
+                    )
                     break
                 except Exception:
-                    live.rows = rows + live.rows  # kept for the next attempt
+                    live.put_back(write)
                     log.exception("trial %s: storing its end failed (attempt %d)", live.trial_id, attempt + 1)
             await asyncio.sleep(0.5 * 2**attempt)
         else:
@@ -652,46 +373,15 @@ class TrialManager:
         for spectator in self.spectators.get(live.trial_id, set()):
             spectator.send(message)
 
-    def _finish_sync(
-        self,
-        live: LiveTrial,
-        rows: list[dict[str, Any]],
-        snapshot: dict[str, Any],
-        status: str,
-        extra: dict[str, Any],
-    ) -> dict[str, Any]:
-        with self.db.session() as session:
-            trial_store.append_events(session, trial_id=live.trial_id, rows=rows)
-            trial_store.update_trial_progress(
-                session, trial_id=live.trial_id, last_tick=live.runner.state.tick, last_state=snapshot
-            )
-            stored = [e.payload for e in trial_store.list_events(session, trial_id=live.trial_id, limit=MAX_EVENTS)]
-            metrics = {**trial_metrics(stored), **extra}
-            trial_store.finish_trial(session, trial_id=live.trial_id, status=status, metrics=metrics)
-            session.commit()
-            summary = participant_summary(metrics, orders=live.runner.state.orders)
-            participant = session.get(Participant, live.runtime.participant_id)
-            assert participant is not None
-            progress = flow.progress(session, participant=participant)
-        return self._trial_end_message(live.trial_id, status, live.runner.state.tick, summary, progress)
-
     # -- persistence ---------------------------------------------------------------------------
-    def _snapshot(self, live: LiveTrial) -> dict[str, Any]:
-        snap = live.runner.snapshot()
-        snap["saved_at"] = _now_iso()
-        if live.pause is not None:
-            snap["paused"] = dict(live.pause)
-        return snap
-
     async def _persist(self, live: LiveTrial, *, status: str | None) -> None:
-        """Write this trial's pending rows and resume point now (and its status, if given)."""
+        """Write this trial's unsaved rows and resume point now (and its status, if given)."""
         async with self._write_lock:
-            rows, live.rows = live.rows, []
-            batch = [(live.trial_id, rows, self._snapshot(live), status, live.runner.state.tick)]
+            write = live.take_write(status)
             try:
-                await asyncio.to_thread(self._write_batch, batch)
+                await asyncio.to_thread(self.storage.write, [write])
             except Exception:
-                live.rows = rows + live.rows
+                live.put_back(write)
                 raise
 
     async def _flush_forever(self) -> None:
@@ -704,45 +394,17 @@ class TrialManager:
 
     async def flush(self) -> None:
         async with self._write_lock:
-            taken: list[tuple[LiveTrial, list[dict[str, Any]]]] = []
-            batch = []
-            for live in self.live.values():
-                if live.rows and live.status in (RUNNING, PAUSED):
-                    rows, live.rows = live.rows, []
-                    taken.append((live, rows))
-                    batch.append((live.trial_id, rows, self._snapshot(live), None, live.runner.state.tick))
-            if not batch:
+            taken: list[tuple[LiveTrial, Write]] = [
+                (live, live.take_write()) for live in self.live.values() if live.rows and live.status in (RUNNING, PAUSED)
+            ]
+            if not taken:
                 return
             try:
-                await asyncio.to_thread(self._write_batch, batch)
+                await asyncio.to_thread(self.storage.write, [w for _, w in taken])
             except Exception:
-                for live, rows in taken:  # keep them for the next try, in order
-                    live.rows = rows + live.rows
+                for live, write in taken:  # kept for the next try, in order
+                    live.put_back(write)
                 raise
-
-    def _write_batch(self, batch: list[tuple[str, list[dict[str, Any]], dict[str, Any], str | None, int]]) -> None:
-        """One transaction for every trial's new rows; per trial on a conflict (a tick already
-        stored, e.g. a retried batch whose first commit did land)."""
-        try:
-            with self.db.session() as session:
-                for trial_id, rows, snapshot, status, tick in batch:
-                    self._write_one(session, trial_id, rows, snapshot, status, tick)
-                session.commit()
-        except IntegrityError:
-            for item in batch:
-                with self.db.session() as session:
-                    trial_id, rows, snapshot, status, tick = item
-                    stored = trial_store.get_trial(session, trial_id=trial_id)
-                    done_tick = stored.last_tick if stored and stored.last_tick is not None else 0
-                    rows = [r for r in rows if int(r["tick"]) >= done_tick]
-                    self._write_one(session, trial_id, rows, snapshot, status, tick)
-                    session.commit()
-
-    @staticmethod
-    def _write_one(session: Any, trial_id: str, rows: list[dict[str, Any]], snapshot: dict[str, Any],
-                   status: str | None, tick: int) -> None:
-        trial_store.append_events(session, trial_id=trial_id, rows=rows)
-        trial_store.update_trial_progress(session, trial_id=trial_id, status=status, last_tick=tick, last_state=snapshot)
 
     # -- admin live view -----------------------------------------------------------------------
     async def serve_admin(self, websocket: WebSocket, trial_id: str, token: str | None) -> None:
@@ -755,7 +417,7 @@ class TrialManager:
                 conn.close(CLOSE_UNAUTHORIZED, "unauthorized")
                 await conn.wait_closed()
                 return
-            exists = await asyncio.to_thread(self._trial_status, trial_id)
+            exists = await asyncio.to_thread(self.storage.trial_status, trial_id)
             if exists is None:
                 conn.send(error_message("not_found", "no such trial"))
                 conn.close(CLOSE_NOT_FOUND, "not found")
@@ -764,21 +426,19 @@ class TrialManager:
             self.spectators.setdefault(trial_id, set()).add(conn)
             live = self.live.get(trial_id)
             if live is not None:
-                conn.send(self._admin_frame(live, lateness_ms=None))
+                conn.send(live.admin_frame(lateness_ms=None))
             else:
                 status, last_tick = exists
                 conn.send({"type": "admin_status", "trial_id": trial_id, "status": status, "tick": last_tick})
             await self._admin_read_loop(websocket, conn)
         finally:
-            self.spectators.get(trial_id, set()).discard(conn)
+            watchers = self.spectators.get(trial_id, set())
+            watchers.discard(conn)
+            if not watchers:
+                self.spectators.pop(trial_id, None)
             conn.close()
             await conn.wait_closed(timeout=1.0)
             conn.cancel()
-
-    def _trial_status(self, trial_id: str) -> tuple[str, int | None] | None:
-        with self.db.session() as session:
-            trial = trial_store.get_trial(session, trial_id=trial_id)
-            return None if trial is None else (trial.status, trial.last_tick)
 
     async def _admin_read_loop(self, websocket: WebSocket, conn: Connection) -> None:
         while True:
@@ -796,26 +456,9 @@ class TrialManager:
             except MessageError as exc:
                 conn.send(error_message(exc.code, exc.message))
 
-    def _admin_frame(self, live: LiveTrial, *, lateness_ms: float | None) -> dict[str, Any]:
-        return live.runner.admin_frame(
-            trial_id=live.trial_id,
-            status=live.status,
-            planner=live.runtime.planner,
-            planner_effective=live.runtime.planner_effective,
-            extra={
-                "lateness_ms": None if lateness_ms is None else round(lateness_ms, 3),
-                "deadline_misses": live.deadline_misses,
-                "connected": live.conn is not None,
-                "tick_hz": live.runtime.tick_hz,
-                **live.last_decision,
-            },
-        )
-
     def _broadcast_admin(self, live: LiveTrial, *, lateness_ms: float | None) -> None:
         watchers = self.spectators.get(live.trial_id)
         if watchers:
-            frame = self._admin_frame(live, lateness_ms=lateness_ms)
+            frame = live.admin_frame(lateness_ms=lateness_ms)
             for conn in watchers:
                 conn.send(frame)
-
-

@@ -1,0 +1,200 @@
+"""One running trial in memory: its runner, socket, pending planner decision, unsaved rows, and
+the per-tick step that ties them together (called by the manager's tick loop; no awaits).
+
+Each tick: collect the planner's answer for this state (or take the fallback: a deadline miss),
+the human's move from the participant's input, one engine step, a row for the events table,
+the next decision request (due just before the next tick), the masked frame out.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from typing import Any
+
+from steakhouse.server.game.connection import Connection
+from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec
+from steakhouse.server.game.storage import Write
+from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
+from steakhouse.server.services.trial_params import TrialRuntime
+from steakhouse.store.types import utcnow
+
+log = logging.getLogger(__name__)
+
+
+def now_iso() -> str:
+    return utcnow().isoformat()
+
+
+def _jsonable(value: Any) -> Any:
+    try:
+        json.dumps(value)
+        return value
+    except (TypeError, ValueError):
+        return json.loads(json.dumps(value, default=str))
+
+
+@dataclass
+class PendingDecision:
+    future: asyncio.Future[DecisionResult | None]
+    tick: int
+    submitted: float
+    answered: float | None = None
+
+
+@dataclass
+class LiveTrial:
+    runtime: TrialRuntime
+    runner: TrialRunner
+    spec: PolicySpec
+    status: str
+    conn: Connection | None = None
+    task: asyncio.Task[None] | None = None
+    grace: asyncio.Task[None] | None = None
+    pending: PendingDecision | None = None
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    pause: dict[str, Any] | None = None  # the pause in progress: reason, started_at, tick
+    pause_records: list[dict[str, Any]] = field(default_factory=list)  # ended pauses, for the next row
+    # Times are time.monotonic(): uvloop's loop.time() has only millisecond resolution, and the
+    # planner workers' deadlines are on this clock too.
+    last_run_at: float = 0.0  # when the running clock was last advanced
+    next_at: float = 0.0  # when the next tick is due
+    generation: int = 0  # bumped per tick-loop start, so a stale loop stops
+    deadline_misses: int = 0
+    # The last tick's robot decision, for the admin live view's latency panel.
+    last_decision: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def trial_id(self) -> str:
+        return self.runtime.trial_id
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.runtime.tick_hz
+
+    @property
+    def margin(self) -> float:
+        # Time kept between the planner's deadline and the tick, for the answer's trip back.
+        return max(0.003, min(0.02, self.period * 0.1))
+
+    # -- pauses --------------------------------------------------------------------------------
+    def begin_pause(self, reason: str) -> None:
+        self.runner.elapsed_s += max(0.0, time.monotonic() - self.last_run_at)
+        self.pause = {"reason": reason, "started_at": now_iso(), "tick": self.runner.state.tick}
+
+    def end_pause(self) -> None:
+        """Record the pause that ends now (on the next row, in the resume point, the metrics)."""
+        if self.pause is None:
+            return
+        ended = now_iso()
+        record = {**self.pause, "ended_at": ended}
+        started = self.pause.get("started_at")
+        record["seconds"] = (
+            round((datetime.fromisoformat(ended) - datetime.fromisoformat(started)).total_seconds(), 3)
+            if started
+            else None
+        )
+        self.runner.pauses.append(record)
+        self.pause_records.append(record)
+        self.pause = None
+
+    # -- one tick ------------------------------------------------------------------------------
+    def tick(self, pool: PlannerPool, now: float, lateness_ms: float) -> None:
+        runner = self.runner
+        runner.elapsed_s += max(0.0, now - self.last_run_at)
+        self.last_run_at = now
+        limit = self.runtime.time_limit_s
+        time_up = limit is not None and runner.elapsed_s >= limit
+        result, planner_ms, error = self.collect_decision()
+        robot = runner.robot_move(result, planner_ms=planner_ms, error=error)
+        human = runner.human_move()
+        extra: dict[str, Any] = {}
+        if self.pause_records:
+            extra["pauses"], self.pause_records = self.pause_records, []
+        if robot.deadline_miss:
+            self.deadline_misses += 1
+        row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
+        row["robot_info"] = _jsonable(row["robot_info"])
+        self.rows.append({"tick": row["tick"], "payload": row})
+        self.last_decision = {k: row[k] for k in ("planner_ms", "planner_compute_ms", "deadline_miss", "fallback")}
+        if not runner.over:
+            self.request_decision(pool, deadline=self.next_at + self.period - self.margin)
+        if self.conn is not None:
+            self.conn.send(self.frame())
+
+    def request_decision(self, pool: PlannerPool, *, deadline: float) -> None:
+        """Ask the planner about the current state; the answer is due by `deadline`."""
+        if self.pending is not None:
+            self.pending.future.cancel()
+        request = self.runner.decision_request()
+        future = pool.submit(self.spec, request, self.spec.budget_seconds(), deadline)
+        pending = PendingDecision(future=future, tick=request.tick, submitted=time.monotonic())
+
+        def answered(_: asyncio.Future[DecisionResult | None], p: PendingDecision = pending) -> None:
+            p.answered = time.monotonic()
+
+        future.add_done_callback(answered)
+        self.pending = pending
+
+    def collect_decision(self) -> tuple[DecisionResult | None, float | None, str | None]:
+        """(answer or None for a miss, submit-to-answer ms, error text)."""
+        pending, self.pending = self.pending, None
+        if pending is None:
+            return None, None, "no decision requested"
+        future = pending.future
+        if not future.done():
+            future.cancel()  # not sent yet: dropped; being computed: its answer is ignored
+            return None, None, None
+        if future.cancelled():
+            return None, None, "cancelled"
+        exc = future.exception()
+        if exc is not None:
+            log.warning("trial %s: planner failed: %s", self.trial_id, exc)
+            return None, None, f"{type(exc).__name__}: {exc}"[:500]
+        result = future.result()
+        if result is None or result.tick != self.runner.state.tick:
+            return None, None, None
+        answered = pending.answered if pending.answered is not None else pending.submitted
+        return result, (answered - pending.submitted) * 1000.0, None
+
+    def drop_decision(self) -> None:
+        if self.pending is not None:
+            self.pending.future.cancel()
+            self.pending = None
+
+    # -- views and persistence -----------------------------------------------------------------
+    def frame(self) -> dict[str, Any]:
+        status = "done" if self.runner.over else "running"
+        return self.runner.frame(status=status, time_limit_s=self.runtime.time_limit_s)
+
+    def admin_frame(self, *, lateness_ms: float | None) -> dict[str, Any]:
+        return self.runner.admin_frame(
+            trial_id=self.trial_id,
+            status=self.status,
+            planner=self.runtime.planner,
+            planner_effective=self.runtime.planner_effective,
+            extra={
+                "lateness_ms": None if lateness_ms is None else round(lateness_ms, 3),
+                "deadline_misses": self.deadline_misses,
+                "connected": self.conn is not None,
+                "tick_hz": self.runtime.tick_hz,
+                **self.last_decision,
+            },
+        )
+
+    def take_write(self, status: str | None = None) -> Write:
+        """The unsaved rows (removed from memory) and the resume point after them."""
+        rows, self.rows = self.rows, []
+        snap = self.runner.snapshot()
+        snap["saved_at"] = now_iso()
+        if self.pause is not None:
+            snap["paused"] = dict(self.pause)
+        return Write(self.trial_id, rows, snap, self.runner.state.tick, status)
+
+    def put_back(self, write: Write) -> None:
+        """A write that failed: its rows go back in front of any newer ones."""
+        self.rows = write.rows + self.rows

@@ -1,0 +1,244 @@
+"""The game loop's database work, synchronous (the manager runs it with asyncio.to_thread).
+
+Who may open a trial's socket, what a trial needs to run, writing batches of tick rows with the
+resume point, ending a trial with its metrics, rebuilding a trial after a restart, and the
+crash recovery at startup. Every function is one short transaction.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from steakhouse.server.game.connection import CLOSE_CONFLICT, CLOSE_FORBIDDEN, CLOSE_NOT_FOUND, CLOSE_UNAUTHORIZED
+from steakhouse.server.game.metrics import participant_summary, trial_metrics
+from steakhouse.server.game.planner_pool import PolicySpec
+from steakhouse.server.game.trial_runner import TrialRunner
+from steakhouse.server.services import flow
+from steakhouse.server.services.auth import authorize_trial
+from steakhouse.server.services.catalog import config_of
+from steakhouse.server.services.trial_params import TrialRuntime, trial_runtime
+from steakhouse.server.settings import Settings
+from steakhouse.sim.episode import state_digest
+from steakhouse.sim.replay import replay
+from steakhouse.store import studies as study_store
+from steakhouse.store import trials as trial_store
+from steakhouse.store.db import Database
+from steakhouse.store.models import Participant
+from steakhouse.study.planners import resolve_planner
+
+log = logging.getLogger(__name__)
+
+MAX_EVENTS = 200_000  # above the largest horizon a study config allows
+
+
+class TrialUnavailable(Exception):
+    """The socket cannot play this trial: `code` goes to the client, then `close_code`."""
+
+    def __init__(self, code: str, message: str, close_code: int) -> None:
+        super().__init__(message)
+        self.code, self.message, self.close_code = code, message, close_code
+
+
+@dataclass(frozen=True, slots=True)
+class Write:
+    """One trial's part of a flush: new tick rows, and the resume point after them."""
+
+    trial_id: str
+    rows: list[dict[str, Any]]
+    snapshot: dict[str, Any]
+    last_tick: int
+    status: str | None = None  # a status change to record with them
+
+
+def trial_end_message(
+    trial_id: str, status: str, tick: int, summary: dict[str, Any], progress: flow.Progress
+) -> dict[str, Any]:
+    """The participant's `trial_end`: their team's result and their next step (no planner)."""
+    return {
+        "type": "trial_end",
+        "trial_id": trial_id,
+        "status": status,
+        "tick": tick,
+        "summary": summary,
+        "next": {"step": progress.step, "trial_id": progress.trial_id},
+    }
+
+
+class TrialStorage:
+    def __init__(self, db: Database, settings: Settings, planner_names: Sequence[str]) -> None:
+        self.db, self.settings, self.planner_names = db, settings, tuple(planner_names)
+
+    # -- sockets -------------------------------------------------------------------------------
+    def authorize(self, trial_id: str, token: str | None) -> TrialRuntime:
+        """The trial's runtime if `token` owns it and it is the participant's current step (or it
+        is over, to be told so); else TrialUnavailable."""
+        if not token:
+            raise TrialUnavailable("unauthorized", "missing ?token=", CLOSE_UNAUTHORIZED)
+        with self.db.session() as session:
+            trial = authorize_trial(session, trial_id=trial_id, token=token)
+            if trial is None:  # unknown trial or another participant's: the same answer
+                raise TrialUnavailable("forbidden", "this token does not own that trial", CLOSE_FORBIDDEN)
+            if trial.status not in trial_store.FINISHED:
+                participant: Participant = trial.participant
+                if participant.consented_at is None:
+                    raise TrialUnavailable("consent_required", "consent first", CLOSE_CONFLICT)
+                progress = flow.progress(session, participant=participant)
+                if progress.step != "trial" or progress.trial_id != trial_id:
+                    raise TrialUnavailable(
+                        "not_current_trial",
+                        f"this is not the participant's current step (next: {progress.step})",
+                        CLOSE_CONFLICT,
+                    )
+            runtime = trial_runtime(session, trial_id=trial_id, tick_hz_override=self.settings.tick_hz)
+            if runtime is None:
+                raise TrialUnavailable("not_found", "no such trial", CLOSE_NOT_FOUND)
+            return runtime
+
+    def stored_trial_end(self, trial_id: str) -> dict[str, Any]:
+        """`trial_end` again, for a socket opened on a trial that is already over."""
+        with self.db.session() as session:
+            trial = trial_store.get_trial(session, trial_id=trial_id)
+            assert trial is not None
+            last = trial.last_state or {}
+            orders = int((last.get("state") or {}).get("orders", 0))
+            summary = participant_summary(trial.metrics or {}, orders=orders)
+            progress = flow.progress(session, participant=trial.participant)
+            return trial_end_message(trial_id, trial.status, trial.last_tick or 0, summary, progress)
+
+    def trial_status(self, trial_id: str) -> tuple[str, int | None] | None:
+        with self.db.session() as session:
+            trial = trial_store.get_trial(session, trial_id=trial_id)
+            return None if trial is None else (trial.status, trial.last_tick)
+
+    # -- startup -------------------------------------------------------------------------------
+    def known_specs(self) -> tuple[PolicySpec, ...]:
+        """The robot of every condition (and practice) of every current study, to warm up."""
+        specs: set[PolicySpec] = set()
+        with self.db.session() as session:
+            for study in study_store.list_studies(session):
+                version = study_store.current_version(session, study_id=study.id)
+                if version is None:
+                    continue
+                config = config_of(version)
+                cells = [(c.planner, c.layout) for c in config.conditions]
+                if config.practice is not None:
+                    cells.append((config.practice.planner, config.practice.layout))
+                for planner, layout in cells:
+                    try:
+                        resolution = resolve_planner(planner, self.planner_names)
+                    except ValueError:
+                        continue
+                    specs.add(
+                        PolicySpec.of(
+                            layout=layout,
+                            layouts_dir=self.settings.layouts_dir,
+                            fov_degrees=config.fov_degrees,
+                            kb_delay=config.kb_delay,
+                            planner=resolution.effective,
+                            params={} if resolution.substituted else config.planner_params(planner),
+                        )
+                    )
+        return tuple(sorted(specs, key=lambda s: (s.layout, s.planner, s.params_json)))
+
+    def recover(self) -> list[tuple[str, float]]:
+        """Trials a crash left 'running' become 'paused'. Returns every paused trial with its
+        grace window (from now: the participant gets the whole window after a restart)."""
+        found: list[tuple[str, float]] = []
+        with self.db.session() as session:
+            for trial in trial_store.trials_with_status(session, statuses=(trial_store.RUNNING, trial_store.PAUSED)):
+                if trial.status == trial_store.RUNNING:
+                    trial_store.update_trial_progress(session, trial_id=trial.id, status=trial_store.PAUSED)
+                runtime = trial_runtime(session, trial_id=trial.id)
+                found.append((trial.id, runtime.disconnect_grace_s if runtime else 0.0))
+            session.commit()
+        return found
+
+    def abandon_stored(self, trial_id: str) -> None:
+        """End a paused trial that is not in memory (nobody came back after a restart)."""
+        with self.db.session() as session:
+            trial = trial_store.get_trial(session, trial_id=trial_id)
+            if trial is None or trial.status not in (trial_store.RUNNING, trial_store.PAUSED):
+                return
+            metrics = trial_metrics(self._payloads(session, trial_id))
+            metrics["pause_log"] = list((trial.last_state or {}).get("pauses", []))
+            trial_store.finish_trial(session, trial_id=trial_id, status=trial_store.ABANDONED, metrics=metrics)
+            session.commit()
+        log.info("trial %s abandoned: no reconnect within the grace window after restart", trial_id)
+
+    # -- resume --------------------------------------------------------------------------------
+    def rebuild(self, runtime: TrialRuntime, fresh: TrialRunner) -> tuple[TrialRunner, dict[str, Any]]:
+        """The runner at the last stored tick, and the pause that ends when it resumes: from the
+        resume point, checked by replaying the stored events; from the events alone when they
+        disagree. Raises ValueError when neither works."""
+        with self.db.session() as session:
+            rows = self._payloads(session, runtime.trial_id)
+        snap = runtime.last_state
+        if snap:
+            runner = fresh
+            runner.restore(snap)
+            result = replay(runner.layout, runtime.seed, rows, paths=runner.kitchen.paths)
+            if result.ok and state_digest(result.final) == snap.get("digest") == state_digest(runner.state):
+                pause = dict(snap.get("paused") or {"reason": "server_restart", "started_at": snap.get("saved_at")})
+                pause["tick"] = runner.state.tick
+                return runner, pause
+            log.warning("trial %s: stored resume point does not match its events; rebuilding", runtime.trial_id)
+        rebuilt = TrialRunner.from_rows(fresh.kitchen, seed=runtime.seed, max_ticks=fresh.max_ticks, rows=rows)
+        return rebuilt, {"reason": "server_restart", "started_at": None, "tick": rebuilt.state.tick}
+
+    def mark_interrupted(self, trial_id: str) -> None:
+        with self.db.session() as session:
+            trial_store.update_trial_progress(session, trial_id=trial_id, status=trial_store.INTERRUPTED)
+            session.commit()
+
+    # -- writing -------------------------------------------------------------------------------
+    def write(self, batch: Sequence[Write]) -> None:
+        """One transaction for every trial's new rows; per trial on a conflict (a tick already
+        stored, e.g. a retried batch whose first commit did land)."""
+        try:
+            with self.db.session() as session:
+                for item in batch:
+                    self._write_one(session, item, item.rows)
+                session.commit()
+        except IntegrityError:
+            for item in batch:
+                with self.db.session() as session:
+                    stored = trial_store.get_trial(session, trial_id=item.trial_id)
+                    done = stored.last_tick if stored and stored.last_tick is not None else 0
+                    self._write_one(session, item, [r for r in item.rows if int(r["tick"]) >= done])
+                    session.commit()
+
+    @staticmethod
+    def _write_one(session: Session, item: Write, rows: list[dict[str, Any]]) -> None:
+        trial_store.append_events(session, trial_id=item.trial_id, rows=rows)
+        trial_store.update_trial_progress(
+            session, trial_id=item.trial_id, status=item.status, last_tick=item.last_tick, last_state=item.snapshot
+        )
+
+    def finish(
+        self, item: Write, *, participant_id: str, status: str, orders: int, extra: dict[str, Any]
+    ) -> dict[str, Any]:
+        """Write the last rows, compute the metrics from every stored row, end the trial; returns
+        the participant's `trial_end` (with their next step, now that this trial is over)."""
+        with self.db.session() as session:
+            trial_store.append_events(session, trial_id=item.trial_id, rows=item.rows)
+            trial_store.update_trial_progress(
+                session, trial_id=item.trial_id, last_tick=item.last_tick, last_state=item.snapshot
+            )
+            metrics = {**trial_metrics(self._payloads(session, item.trial_id)), **extra}
+            trial_store.finish_trial(session, trial_id=item.trial_id, status=status, metrics=metrics)
+            session.commit()
+            participant = session.get(Participant, participant_id)
+            assert participant is not None
+            progress = flow.progress(session, participant=participant)
+        summary = participant_summary(metrics, orders=orders)
+        return trial_end_message(item.trial_id, status, item.last_tick, summary, progress)
+
+    @staticmethod
+    def _payloads(session: Session, trial_id: str) -> list[dict[str, Any]]:
+        return [e.payload for e in trial_store.list_events(session, trial_id=trial_id, limit=MAX_EVENTS)]
