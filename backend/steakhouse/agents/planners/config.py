@@ -31,7 +31,7 @@ class PlannerConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     n_rollouts: int = Field(4, ge=1, le=256, description="trajectories per robot action and believed subtask (plan, stay, then random)")
-    rollout_depth: int = Field(4, ge=1, le=32, description="length n of each trajectory (a, a1..an-1)")
+    rollout_depth: int = Field(5, ge=1, le=32, description="length n of each trajectory (a, a1..an-1); >= kb_delay + 1 so that lingering in view can update the modelled KB")
     explore: float = Field(0.3, ge=0, le=1, description="chance that a continuation step is random rather than planned")
     abstract_depth: int = Field(12, ge=1, le=60, description="most subtask completions looked ahead in the abstract search")
     abstract_horizon: int = Field(60, ge=1, le=400, description="timesteps the abstract look-ahead covers")
