@@ -56,6 +56,7 @@ class AbstractValuer:
                     break
         self.cache: dict[tuple, float] = {}
         self.plans: dict[tuple, str] = {}
+        self._legs: dict[tuple, tuple[Pos, int] | bool | None] = {}
         self.hits = 0
         self.evals = 0
         r = cfg.rewards
@@ -162,11 +163,12 @@ class AbstractValuer:
                 if who == ROBOT:
                     name = self._unblock(statuses, a.holding, other.holding) or name
             a.subtask = None
-            target = subtasks.target(lay, k.paths, state, _as_agent(a.pos), name)
-            if target is None:
+            leg = self._leg(state, a.pos, name)
+            if leg is None:
                 a.free_at = t + 1
                 continue
-            arrive = t + k.paths.distance_from(a.pos, target) + 1
+            target, dist = leg
+            arrive = t + dist + 1
             a.pos = self.access.get(target, a.pos)
             gain, arrive = self._apply(name, a, arrive, target, ready, boards, sinks)
             if gain is None:
@@ -185,6 +187,20 @@ class AbstractValuer:
             a.free_at = arrive
             completed += 1
         return value
+
+    def _leg(self, state: WorldState, pos: Pos, name: str) -> tuple[Pos, int] | None:
+        """Nearest station of the subtask's kind from pos and the steps to it (cached: positions
+        and stations are few). Counters are priced by the nearest free one at the start."""
+        station = subtasks.SPECS[name].station
+        key = (pos, station, state.counters if station == tiles.COUNTER else ())
+        found = self._legs.get(key, False)
+        if found is False:
+            target = subtasks.target(self.k.layout, self.k.paths, state, _as_agent(pos), name)
+            found = None if target is None else (target, self.k.paths.distance_from(pos, target))
+            if len(self._legs) >= CACHE_LIMIT:
+                self._legs.clear()
+            self._legs[key] = found
+        return found
 
     def _apply(
         self, name: str, a: _Agent, arrive: int, target: Pos, ready: list[int | None], boards: list, sinks: list
