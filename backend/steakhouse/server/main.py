@@ -35,9 +35,8 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         summary="User studies of human-robot collaboration under a limited field of view",
         lifespan=lifespan,
     )
-    for module in (health, studies, participants, trials, admin, pages, ws):
+    for module in (health, studies, participants, trials, admin, exports, pages, ws):
         app.include_router(module.router)
-    app.include_router(exports.router)
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")
     return app
