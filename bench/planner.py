@@ -327,6 +327,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.runs < 1 or args.sweep_runs < 1:
         parser.error("--runs and --sweep-runs must be >= 1")
     layouts = [resolve_layout(n) for n in args.layout] if args.layout else sim_set()
+    if not layouts:
+        parser.error("no layouts: the simulation set is empty (is layouts/ where STEAKHOUSE_LAYOUTS_DIR points?)")
     if args.quick:
         layouts = layouts[:1]
         opts = Options(1, 1, 60, (1, 4), (2, 4), (5.0, 20.0))
