@@ -23,6 +23,7 @@ import gc
 import logging
 import sys
 import time
+import zlib
 
 from starlette.websockets import WebSocket
 
@@ -64,6 +65,13 @@ def tune_for_latency() -> None:
     held the GIL for the default 5 ms switch interval each time the tick loop wanted it back."""
     gc.freeze()
     sys.setswitchinterval(0.001)
+
+
+def _phase(trial_id: str) -> float:
+    """A fixed fraction of a period, in [0, 1), by trial: trials that start together (a lab
+    session, a benchmark) would otherwise tick at the same instants, and the last one of each
+    burst would run late by the others' work."""
+    return (zlib.crc32(trial_id.encode()) % 64) / 64.0
 
 
 class TrialManager:
@@ -272,7 +280,7 @@ class TrialManager:
             await self._finish(live, DONE)
             return
         now = time.monotonic()
-        live.last_run_at, live.next_at = now, now + live.period
+        live.last_run_at, live.next_at = now, now + live.period * (1.0 + _phase(live.trial_id))
         # Always a fresh request: one made before the pause may have run out of time meanwhile.
         live.request_decision(self.pool, deadline=live.next_at - live.margin)
         live.generation += 1
