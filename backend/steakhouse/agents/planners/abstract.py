@@ -163,7 +163,7 @@ class AbstractValuer:
                 if who == ROBOT:
                     name = self._unblock(statuses, a.holding, other.holding) or name
             a.subtask = None
-            leg = self._leg(state, a.pos, name)
+            leg = self._leg(a.pos, name)
             if leg is None:
                 a.free_at = t + 1
                 continue
@@ -188,14 +188,16 @@ class AbstractValuer:
             completed += 1
         return value
 
-    def _leg(self, state: WorldState, pos: Pos, name: str) -> tuple[Pos, int] | None:
+    def _leg(self, pos: Pos, name: str) -> tuple[Pos, int] | None:
         """Nearest station of the subtask's kind from pos and the steps to it (cached: positions
-        and stations are few). Counters are priced by the nearest free one at the start."""
+        and stations are few). Setting down is priced at the nearest counter, free or not: the
+        value must depend only on its cache key, never on what earlier calls saw."""
         station = subtasks.SPECS[name].station
-        key = (pos, station, state.counters if station == tiles.COUNTER else ())
+        key = (pos, station)
         found = self._legs.get(key, False)
         if found is False:
-            target = subtasks.target(self.k.layout, self.k.paths, state, _as_agent(pos), name)
+            candidates = tuple(p for p in self.k.layout.positions(station) if p in self.k.paths.index)
+            target = self.k.paths.nearest(_as_agent(pos), candidates)
             found = None if target is None else (target, self.k.paths.distance_from(pos, target))
             if len(self._legs) >= CACHE_LIMIT:
                 self._legs.clear()
