@@ -11,6 +11,7 @@ import ast
 import tomllib
 from collections import deque
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -80,14 +81,19 @@ class Layout:
     def height(self) -> int:
         return len(self.grid)
 
+    @cached_property
+    def _tiles(self) -> dict[Pos, str]:
+        return {(x, y): ch for y, row in enumerate(self.grid) for x, ch in enumerate(row)}
+
+    @cached_property
+    def _floor_set(self) -> frozenset[Pos]:
+        return frozenset(p for p, ch in self._tiles.items() if ch == tiles.FLOOR)
+
     def tile(self, pos: Pos) -> str:
-        x, y = pos
-        if 0 <= y < self.height and 0 <= x < self.width:
-            return self.grid[y][x]
-        return tiles.COUNTER
+        return self._tiles.get(pos, tiles.COUNTER)  # off the map counts as a wall
 
     def walkable(self, pos: Pos) -> bool:
-        return self.tile(pos) == tiles.FLOOR
+        return pos in self._floor_set  # hot: called for every move of every rollout
 
     def positions(self, char: str) -> tuple[Pos, ...]:
         return self.stations.get(char, ())

@@ -146,7 +146,10 @@ def interact_outcome(layout: Layout, state: WorldState, who: int) -> str:
 def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[WorldState, tuple[Event, ...]]:
     """Advance one timestep. `actions` = (human action, robot action)."""
     events: list[Event] = []
-    state = replace(state, agents=_move(layout, state, actions))
+    state = WorldState(
+        state.tick, _move(layout, state, actions), state.grills, state.boards, state.sinks,
+        state.counters, state.delivered, state.orders,
+    )
     for who in (HUMAN, ROBOT):
         if actions[who] == Action.INTERACT:
             state = _interact(layout, state, who, events)
@@ -157,7 +160,12 @@ def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> t
             grills[i] = cooked + 1
             if grills[i] == layout.cook_time:
                 events.append(Event("steak_ready", None, tiles.MEAT, layout.positions(tiles.GRILL)[i]))
-    return replace(state, grills=tuple(grills), tick=state.tick + 1), tuple(events)
+    # Built directly: dataclasses.replace is the engine's hottest call otherwise.
+    after = WorldState(
+        state.tick + 1, state.agents, tuple(grills), state.boards, state.sinks, state.counters,
+        state.delivered, state.orders,
+    )
+    return after, tuple(events)
 
 
 __all__ = ["HUMAN", "ROBOT", "Event", "step"]
