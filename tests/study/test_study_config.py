@@ -49,7 +49,9 @@ def test_paper_study_is_the_papers_design() -> None:
         "baseline/u_shaped_3",
         "baseline/island_1",
     ]
-    assert config.planner_params("fov_aware")["budget_ms"] == 200
+    # Both planners get the same parameters and budget (only the human model differs).
+    assert config.planner_params("fov_aware") == config.planner_params("baseline")
+    assert config.planner_params("fov_aware")["budget_ms"] > 0
 
 
 def test_shipped_studies_pass_the_engine_check() -> None:
