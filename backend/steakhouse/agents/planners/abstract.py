@@ -221,34 +221,21 @@ class AbstractValuer:
         if name == "place_on_counter":
             a.holding = None
             return 0.0, arrive
-        if name == "place_meat":
-            if ready[i] is None:
-                ready[i] = arrive + lay.cook_time
-                a.holding = None
-                return gain, arrive
-            return self._to_counter(a, arrive)
-        if name == "place_onion":
-            if boards[i] is None:
-                boards[i], a.holding = 0, None
-                return gain, arrive
-            return self._to_counter(a, arrive)
-        if name == "place_plate":
-            if sinks[i] is None:
-                sinks[i], a.holding = 0, None
-                return gain, arrive
-            return self._to_counter(a, arrive)
-        if name == "chop_onion":
-            if boards[i] is not None and boards[i] < lay.chop_time:
-                done = arrive + lay.chop_time - boards[i] - 1
-                boards[i] = lay.chop_time
-                return gain, done
-            return 0.0, arrive
-        if name == "wash_plate":
-            if sinks[i] is not None and sinks[i] < lay.wash_time:
-                done = arrive + lay.wash_time - sinks[i] - 1
-                sinks[i] = lay.wash_time
-                return gain, done
-            return 0.0, arrive
+        if name in ("place_meat", "place_onion", "place_plate"):
+            slots = {"place_meat": ready, "place_onion": boards, "place_plate": sinks}[name]
+            if slots[i] is not None:
+                return self._to_counter(a, arrive)
+            # A grill holds its ready time; a board or sink counts chops / rinses from 0.
+            slots[i] = arrive + lay.cook_time if name == "place_meat" else 0
+            a.holding = None
+            return gain, arrive
+        if name in ("chop_onion", "wash_plate"):
+            slots, needed = (boards, lay.chop_time) if name == "chop_onion" else (sinks, lay.wash_time)
+            if slots[i] is None or slots[i] >= needed:
+                return 0.0, arrive
+            done = arrive + needed - slots[i] - 1  # one interact per remaining chop / rinse
+            slots[i] = needed
+            return gain, done
         if name == "pickup_clean_plate":
             if sinks[i] is not None and sinks[i] >= lay.wash_time:
                 sinks[i], a.holding = None, tiles.CLEAN_PLATE
