@@ -128,10 +128,10 @@ def busy_state() -> WorldState:
 
 
 @pytest.mark.parametrize("name", PLANNERS)
-@pytest.mark.parametrize(("seconds", "rounds"), [(2.5, 3), (4.5, 5), (100.0, 8)])
+@pytest.mark.parametrize(("seconds", "rounds"), [(2.5, 2), (4.5, 4), (100.0, 8)])
 def test_budget_stops_after_the_rounds_that_fit(name: str, seconds: float, rounds: int) -> None:
-    # The deadline is read once when set (t=1, so it ends at 1 + seconds) and once after each
-    # round (t=2, 3, ...): round i starts at t=i and only while t < 1 + seconds.
+    # The deadline is read once when set (t=1, so it ends at 1 + seconds), once before the first
+    # round (t=2: a budget already spent skips the rounds) and once after each round (t=3, ...).
     p = planner(name, n_rollouts=8)
     state = busy_state()
     clock = StepClock(1.0)
@@ -139,7 +139,7 @@ def test_budget_stops_after_the_rounds_that_fit(name: str, seconds: float, round
     assert decision.info["rounds"] == rounds
     assert decision.info["budget_hit"] is (rounds < 8)
     assert decision.info["rollouts"] == rounds * len(ACTIONS) * len(decision.info["believed"])
-    assert clock.reads == 1 + rounds  # the planner reads no other clock
+    assert clock.reads == 2 + rounds  # the planner reads no other clock
 
 
 @pytest.mark.parametrize("name", PLANNERS)
@@ -162,17 +162,6 @@ def test_tiny_budget_never_raises(name: str, seconds: float) -> None:
     assert decision.info["budget_hit"] in (True, False)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "HierarchicalPlanner.decide checks the deadline only after a round, so at least one round "
-        "always runs and its 'none finished' fallback is unreachable; and Budget(seconds=0.0) is "
-        "read as no budget ('budget.seconds if budget and budget.seconds'). Measured: rounds == 1 "
-        "with an expired budget (seconds=0.5 on a clock stepping 1.0 per read, or -1.0), rounds "
-        "== n_rollouts with seconds=0.0. Fix belongs in the planner: check over() before each "
-        "round, test 'seconds is not None'."
-    ),
-)
 @pytest.mark.parametrize("name", PLANNERS)
 def test_expired_budget_gives_the_fallback(name: str) -> None:
     state = busy_state()
@@ -191,7 +180,7 @@ def test_budget_ms_from_config_uses_the_callers_clock() -> None:
     p = planner("fov_aware", n_rollouts=8, budget_ms=2500.0)
     state = busy_state()
     decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), Budget(clock=StepClock(1.0)))
-    assert decision.info["rounds"] == 3 and decision.info["budget_hit"] is True
+    assert decision.info["rounds"] == 2 and decision.info["budget_hit"] is True
     # Without a clock the configured budget cannot be measured and every round runs.
     decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), None)
     assert decision.info["rounds"] == 8 and decision.info["budget_hit"] is False

@@ -118,16 +118,19 @@ class HierarchicalPlanner:
         memory = self.observe(memory, state, events)
         belief = np.asarray(memory.belief)
         believed = self._believed(belief)
-        seconds = budget.seconds if budget and budget.seconds else (cfg.budget_ms / 1000 if cfg.budget_ms else None)
+        seconds = budget.seconds if budget and budget.seconds is not None else (
+            cfg.budget_ms / 1000 if cfg.budget_ms else None
+        )
         over = Budget(seconds, budget.clock if budget else None).deadline()
         n_rounds = min(cfg.n_rollouts, budget.max_rollouts) if budget and budget.max_rollouts else cfg.n_rollouts
         hits0, evals0 = self.valuer.hits, self.valuer.evals
         q = np.zeros(len(ACTIONS))
         rounds = 0
-        budget_hit = False
         plan = self.valuer.plan(state, believed[0][0])
         q = np.full(len(ACTIONS), -np.inf)
-        for r in range(n_rounds):
+        # A budget already spent (the request reached us late) skips straight to the fallback.
+        budget_hit = over()
+        for r in range(0 if budget_hit else n_rounds):
             cont = self._continuation(r, rng)
             seed = int(rng.integers(2**32))
             round_q = np.zeros(len(ACTIONS))
