@@ -1,7 +1,8 @@
 """N concurrent bot trials against one real server at 5 Hz: tick lateness, deadline misses, CPU.
 
     .venv/bin/python bench/server.py [--n 1 10 25 50] [--hz 5] [--ticks 100] [--planner greedy]
-                                     [--param key=value ...] [--database-url URL] [--no-search] [--json]
+                                     [--param key=value ...] [--database-url URL] [--repeat R]
+                                     [--no-search] [--json]
 
 For each N a fresh `steakhouse serve` (subprocess, fresh SQLite file unless --database-url) runs a
 one-trial study (`--planner` on island_1, horizon `--ticks`); N scripted participants enter, then
@@ -12,8 +13,10 @@ all open their trial sockets at once and play to the end over the real protocol.
 - CPU per trial: CPU time of the server and its planner workers during the play phase, divided
   by N and by the play time, as a percentage of one core; and CPU ms per tick.
 After the list, unless --no-search, N doubles from the last passing N, then bisects, to find the
-largest N whose p99 lateness stays under 20 ms. The bots run in this process on the same
-machine, so they take CPU from the server; their own CPU is reported too. Nothing is asserted.
+largest N whose p99 lateness stays under 20 ms (with --repeat R, each N is run R times and the
+run with the median p99 counts). The bots run in this process on the same machine, so they take
+CPU from the server; their own CPU and the machine's load average are reported. Nothing is
+asserted.
 """
 
 from __future__ import annotations
@@ -177,7 +180,8 @@ async def enrol(base: str, i: int, sem: asyncio.Semaphore) -> ScriptedParticipan
 
 async def play_all(bots: list[ScriptedParticipant]) -> list[TrialReport]:
     reports = [TrialReport(trial_id=b.trial["trial_id"], practice=False, layout="island_1") for b in bots]  # type: ignore[attr-defined]
-    await asyncio.gather(*(b.play(r) for b, r in zip(bots, reports, strict=True)))
+    # A bot that fails (refused, lost its socket) is counted as a trial not done, not a crash.
+    await asyncio.gather(*(b.play(r) for b, r in zip(bots, reports, strict=True)), return_exceptions=True)
     return reports
 
 
@@ -271,15 +275,25 @@ def main() -> int:
     parser.add_argument("--database-url", default=None)
     parser.add_argument("--no-search", action="store_true", help="skip the search for the largest N")
     parser.add_argument("--max-n", type=int, default=800, help="stop the search here")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per N; the median p99 run counts")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     studies = Path(tempfile.mkdtemp(prefix="steakhouse-bench-studies-"))
     (studies / "bench.toml").write_text(study_toml(args.planner, parse_params(args.param), args.hz, args.ticks))
     print(f"planner {args.planner}, {args.hz} Hz, {args.ticks} ticks per trial, {os.cpu_count()} CPUs", flush=True)
     results: dict[int, Result] = {}
+    def measure(n: int) -> Result:
+        """`--repeat` runs at N; the one with the median p99 lateness stands for N (the machine
+        is shared, so single runs scatter)."""
+        runs = []
+        for _ in range(args.repeat):
+            runs.append(run_one(n, studies, args))
+            show(runs[-1])
+        runs.sort(key=lambda r: float("inf") if r.lateness_p99_ms is None else r.lateness_p99_ms)
+        return runs[len(runs) // 2]
+
     for n in args.n:
-        results[n] = run_one(n, studies, args)
-        show(results[n])
+        results[n] = measure(n)
     if not args.no_search:
         passing = [n for n, res in results.items() if res.ok]
         failing = [n for n, res in results.items() if not res.ok]
@@ -287,16 +301,18 @@ def main() -> int:
         hi = min((n for n in failing if n > lo), default=None)
         while hi is None and lo and lo * 2 <= args.max_n:
             n = lo * 2
-            results[n] = run_one(n, studies, args)
-            show(results[n])
+            results[n] = measure(n)
             lo, hi = (n, None) if results[n].ok else (lo, n)
         while hi is not None and hi - lo > max(2, lo // 10):
             n = (lo + hi) // 2
-            results[n] = run_one(n, studies, args)
-            show(results[n])
+            results[n] = measure(n)
             lo, hi = (n, hi) if results[n].ok else (lo, n)
         print(f"largest N with p99 lateness < {LATENESS_TARGET_MS:.0f} ms: {lo or 'none'}"
               + ("" if hi is not None else f" (search stopped at --max-n {args.max_n})"), flush=True)
+    if args.repeat > 1:
+        print("median runs:")
+        for n in sorted(results):
+            show(results[n])
     if args.json:
         print(json.dumps([{**asdict(r), "ok": r.ok} for r in results.values()], indent=2))
     return 0
