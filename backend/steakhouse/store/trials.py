@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from sqlalchemy import insert, select
+from sqlalchemy import insert, select, update
 from sqlalchemy.orm import Session
 
 from steakhouse.store.models import Event, Participant, Trial
@@ -148,6 +148,31 @@ def append_events(session: Session, *, trial_id: str, rows: Iterable[Mapping[str
     """
     now = utcnow()
     values = [{"trial_id": trial_id, "tick": int(r["tick"]), "payload": r["payload"], "created_at": now} for r in rows]
+    if values:
+        session.execute(insert(Event), values)
+    return len(values)
+
+
+def record_progress_bulk(session: Session, *, progress: Iterable[Mapping[str, Any]]) -> None:
+    """Many trials' resume points in two statements (the game loop's periodic flush): each item
+    {"trial_id", "last_tick", "last_state"}; their participants are marked active. No status
+    change here: that goes through update_trial_progress."""
+    items = list(progress)
+    if not items:
+        return
+    now = utcnow()
+    session.execute(
+        update(Trial),
+        [{"id": p["trial_id"], "last_tick": p["last_tick"], "last_state": p["last_state"], "updated_at": now} for p in items],
+    )
+    owners = select(Trial.participant_id).where(Trial.id.in_([p["trial_id"] for p in items]))
+    session.execute(update(Participant).where(Participant.id.in_(owners)).values(last_active_at=now))
+
+
+def append_events_bulk(session: Session, *, rows: Iterable[Mapping[str, Any]]) -> int:
+    """Tick rows of several trials in one insert: {"trial_id", "tick", "payload"} each."""
+    now = utcnow()
+    values = [{"trial_id": r["trial_id"], "tick": int(r["tick"]), "payload": r["payload"], "created_at": now} for r in rows]
     if values:
         session.execute(insert(Event), values)
     return len(values)
