@@ -142,7 +142,11 @@ class Server:
         self.log = self.workdir / "server.log"
         with self.log.open("wb") as log:
             self.proc = subprocess.Popen(args, cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
-        self._wait()
+        try:
+            self._wait()
+        except BaseException:
+            self.stop()  # never leave a server behind
+            raise
 
     def _wait(self) -> None:
         deadline = time.monotonic() + 60
@@ -158,6 +162,8 @@ class Server:
         raise TimeoutError("server did not start:\n" + self.log.read_text())
 
     def stop(self) -> None:
+        if self.proc.poll() is not None:
+            return
         self.proc.send_signal(signal.SIGTERM)
         try:
             self.proc.wait(timeout=20)
@@ -265,7 +271,13 @@ def parse_params(items: list[str]) -> dict[str, Any]:
     return params
 
 
+def _interrupt(*_: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> int:
+    # SIGTERM (e.g. `timeout`) unwinds like Ctrl-C, so the `finally` stops the server under test.
+    signal.signal(signal.SIGTERM, _interrupt)
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n", type=int, nargs="+", default=[1, 10, 25, 50])
     parser.add_argument("--hz", type=float, default=5.0)

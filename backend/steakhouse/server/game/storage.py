@@ -199,11 +199,25 @@ class TrialStorage:
     # -- writing -------------------------------------------------------------------------------
     def write(self, batch: Sequence[Write]) -> None:
         """One transaction for every trial's new rows; per trial on a conflict (a tick already
-        stored, e.g. a retried batch whose first commit did land)."""
+        stored, e.g. a retried batch whose first commit did land). The periodic flush (no
+        status changes) is a few bulk statements: per-trial ORM work here holds the GIL that
+        the tick loop needs (measured 3.5 ms a trial a flush, half the server's CPU at N=50)."""
         try:
             with self.db.session() as session:
+                plain = [item for item in batch if item.status is None]
+                trial_store.append_events_bulk(
+                    session, rows=[{"trial_id": item.trial_id, **row} for item in plain for row in item.rows]
+                )
+                trial_store.record_progress_bulk(
+                    session,
+                    progress=[
+                        {"trial_id": item.trial_id, "last_tick": item.last_tick, "last_state": item.snapshot}
+                        for item in plain
+                    ],
+                )
                 for item in batch:
-                    self._write_one(session, item, item.rows)
+                    if item.status is not None:
+                        self._write_one(session, item, item.rows)
                 session.commit()
         except IntegrityError:
             for item in batch:
