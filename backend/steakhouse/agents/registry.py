@@ -19,10 +19,29 @@ def _greedy(kitchen: Kitchen, params: dict[str, Any]) -> RobotPolicy:
 
 
 _FACTORIES: dict[str, Factory] = {"greedy": _greedy}
+_VALIDATORS: dict[str, Callable[[dict[str, Any]], None]] = {}
 
 
-def register(name: str, factory: Factory) -> None:
+def register(name: str, factory: Factory, validate: Callable[[dict[str, Any]], None] | None = None) -> None:
+    """`validate(params)` raises ValueError for parameters the planner would refuse, so a study
+    config can be checked without building a kitchen."""
     _FACTORIES[name] = factory
+    if validate is not None:
+        _VALIDATORS[name] = validate
+
+
+def check_params(name: str, params: dict[str, Any]) -> None:
+    """Raise ValueError (pydantic's ValidationError is one) if `name` would refuse `params`."""
+    _load_planners()
+    if name not in _FACTORIES:
+        raise KeyError(f"unknown planner {name!r}; known: {', '.join(_FACTORIES)}")
+    if name == "greedy":
+        if params:
+            raise ValueError(f"planner 'greedy' takes no parameters, got {sorted(params)}")
+        return
+    validator = _VALIDATORS.get(name)
+    if validator is not None:
+        validator(dict(params))
 
 
 def _load_planners() -> None:

@@ -10,6 +10,7 @@ from collections.abc import Collection, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from steakhouse.agents.registry import check_params
 from steakhouse.study.config import StudyConfig, load_study
 from steakhouse.study.errors import StudyError
 from steakhouse.study.planners import PlannerResolution, resolve_planner
@@ -51,9 +52,24 @@ def check_study(
             resolved[name] = resolve_planner(name, available)
         except ValueError as exc:
             problems.append(f"{source}: {loc}: {exc}")
+    for name, res in resolved.items():
+        if res.effective != name:
+            continue  # a substituted planner runs without the study's parameters
+        try:
+            check_params(name, config.planner_params(name))
+        except (KeyError, ValueError) as exc:
+            problems.append(f"{source}: planners.{name}: {_describe(exc)}")
     if problems:
         raise StudyError(problems)
     return CheckedStudy(config=config, source=source, planners=resolved)
+
+
+def _describe(exc: Exception) -> str:
+    """A pydantic error as 'field: message; …', anything else as its text."""
+    errors = getattr(exc, "errors", None)
+    if callable(errors):
+        return "; ".join(".".join(str(p) for p in e["loc"]) + ": " + e["msg"] for e in errors())
+    return str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
 
 
 def load_checked(path: Path, *, layout_names: Collection[str], planner_names: Iterable[str]) -> CheckedStudy:

@@ -18,7 +18,11 @@ def baseline(kitchen: Kitchen, params: dict[str, Any]) -> HierarchicalPlanner:
     return HierarchicalPlanner(kitchen, PlannerConfig.from_params(params), fov_aware=False)
 
 
-registry.register("fov_aware", fov_aware)
-registry.register("baseline", baseline)
+def _validate(params: dict[str, Any]) -> None:
+    PlannerConfig.from_params(params)
+
+
+registry.register("fov_aware", fov_aware, _validate)
+registry.register("baseline", baseline, _validate)
 
 __all__ = ["HierarchicalPlanner", "PlannerConfig", "PlannerMemory", "baseline", "fov_aware"]
