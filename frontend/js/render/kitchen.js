@@ -125,6 +125,21 @@ function stationText(ctx, text, px, py, t, onDark) {
   ctx.fillText(text, px + t / 2, py + t * 0.8, t * 0.95);
 }
 
+// What a grill, board or sink holds: its object (pending or done), a progress bar and a count,
+// or whatever else lies there. `look` names the objects and texts of that station.
+function drawContents(ctx, cell, px, py, t, look) {
+  const s = cell.station;
+  if (s && s.value !== null && s.value !== undefined) {
+    const ready = s.total ? s.value >= s.total : Boolean(s.ready);
+    drawObject(ctx, ready ? look.done : look.pending, px + t / 2, py + t * look.y, t * look.size, false);
+    progressBar(ctx, px, py, t, s.value, s.total, ready);
+    const text = ready ? look.doneText : s.total ? `${look.count}${s.value}/${s.total}` : look.busy;
+    stationText(ctx, text, px, py, t, look.bold);
+  } else if (cell.object) {
+    drawObject(ctx, cell.object, px + t / 2, py + t * look.objectY, t * look.size, false);
+  }
+}
+
 function drawGrill(ctx, cell, px, py, t) {
   ctx.fillStyle = COLORS.grill;
   roundRect(ctx, px + t * 0.06, py + t * 0.06, t * 0.88, t * 0.88, t * 0.1);
@@ -138,15 +153,7 @@ function drawGrill(ctx, cell, px, py, t) {
     ctx.lineTo(px + t * 0.82, yy);
     ctx.stroke();
   }
-  const s = cell.station;
-  if (s && s.value !== null && s.value !== undefined) {
-    const ready = s.total ? s.value >= s.total : Boolean(s.ready);
-    drawObject(ctx, ready ? "steak" : "meat", px + t / 2, py + t * 0.48, t * 0.24, false);
-    progressBar(ctx, px, py, t, s.value, s.total, ready);
-    stationText(ctx, ready ? "READY" : s.total ? `${s.value}/${s.total}` : "cooking", px, py, t, true);
-  } else if (cell.object) {
-    drawObject(ctx, cell.object, px + t / 2, py + t * 0.5, t * 0.24, false);
-  }
+  drawContents(ctx, cell, px, py, t, { done: "steak", pending: "meat", y: 0.48, size: 0.24, doneText: "READY", count: "", busy: "cooking", bold: true, objectY: 0.5 });
 }
 
 function drawBoard(ctx, cell, px, py, t) {
@@ -156,15 +163,7 @@ function drawBoard(ctx, cell, px, py, t) {
   ctx.strokeStyle = COLORS.boardEdge;
   ctx.lineWidth = Math.max(1, t / 24);
   ctx.stroke();
-  const s = cell.station;
-  if (s && s.value !== null && s.value !== undefined) {
-    const ready = s.total ? s.value >= s.total : Boolean(s.ready);
-    drawObject(ctx, ready ? "garnish" : "onion", px + t / 2, py + t * 0.5, t * 0.2, false);
-    progressBar(ctx, px, py, t, s.value, s.total, ready);
-    stationText(ctx, ready ? "garnish" : s.total ? `chop ${s.value}/${s.total}` : "onion", px, py, t, false);
-  } else if (cell.object) {
-    drawObject(ctx, cell.object, px + t / 2, py + t * 0.55, t * 0.2, false);
-  }
+  drawContents(ctx, cell, px, py, t, { done: "garnish", pending: "onion", y: 0.5, size: 0.2, doneText: "garnish", count: "chop ", busy: "onion", bold: false, objectY: 0.55 });
 }
 
 function drawSink(ctx, cell, px, py, t) {
@@ -174,15 +173,7 @@ function drawSink(ctx, cell, px, py, t) {
   ctx.strokeStyle = COLORS.sinkEdge;
   ctx.lineWidth = Math.max(1, t / 18);
   ctx.stroke();
-  const s = cell.station;
-  if (s && s.value !== null && s.value !== undefined) {
-    const ready = s.total ? s.value >= s.total : Boolean(s.ready);
-    drawObject(ctx, ready ? "clean_plate" : "plate", px + t / 2, py + t * 0.52, t * 0.2, false);
-    progressBar(ctx, px, py, t, s.value, s.total, ready);
-    stationText(ctx, ready ? "clean" : s.total ? `rinse ${s.value}/${s.total}` : "dirty", px, py, t, false);
-  } else if (cell.object) {
-    drawObject(ctx, cell.object, px + t / 2, py + t * 0.55, t * 0.2, false);
-  }
+  drawContents(ctx, cell, px, py, t, { done: "clean_plate", pending: "plate", y: 0.52, size: 0.2, doneText: "clean", count: "rinse ", busy: "dirty", bold: false, objectY: 0.55 });
 }
 
 function drawCrate(ctx, px, py, t, obj) {
