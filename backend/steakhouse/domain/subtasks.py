@@ -16,7 +16,7 @@ import numpy as np
 from steakhouse.domain import tiles
 from steakhouse.domain.layout import Layout, Pos
 from steakhouse.domain.paths import PathTables
-from steakhouse.domain.rules import Event
+from steakhouse.domain.rules import Event, interact_outcome
 from steakhouse.domain.state import DIRECTIONS, Action, AgentState, WorldState
 
 
@@ -138,8 +138,6 @@ def next_action(
 
 
 def _would_change(layout: Layout, state: WorldState, who: int) -> bool:
-    from steakhouse.domain.rules import interact_outcome
-
     return interact_outcome(layout, state, who) != "bump"
 
 

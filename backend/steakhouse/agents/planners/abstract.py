@@ -29,7 +29,7 @@ from steakhouse.agents.human_model import choose_subtask
 from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.domain import subtasks, tiles
 from steakhouse.domain.layout import NEIGHBOURS, Pos
-from steakhouse.domain.state import HUMAN, ROBOT, WorldState
+from steakhouse.domain.state import HUMAN, ROBOT, START_FACING, AgentState, WorldState
 from steakhouse.perception.knowledge import board_status, grill_status, sink_status
 
 CACHE_LIMIT = 200_000
@@ -54,6 +54,10 @@ class AbstractValuer:
                 if layout.walkable(p):
                     self.access[t] = p
                     break
+        # Index of each grill, board and sink among its kind (the state's tuples use it).
+        self.slot: dict[Pos, int] = {
+            p: i for ch in (tiles.GRILL, tiles.BOARD, tiles.SINK) for i, p in enumerate(layout.positions(ch))
+        }
         self.cache: dict[tuple, float] = {}
         self.plans: dict[tuple, str] = {}
         self._legs: dict[tuple, tuple[Pos, int] | bool | None] = {}
@@ -212,9 +216,7 @@ class AbstractValuer:
         lay = self.k.layout
         gain = self.reward.get(name, 0.0)
         spec = subtasks.SPECS[name]
-        idx = {tiles.GRILL: lay.positions(tiles.GRILL), tiles.BOARD: lay.positions(tiles.BOARD),
-               tiles.SINK: lay.positions(tiles.SINK)}
-        i = idx[spec.station].index(target) if spec.station in idx else -1
+        i = self.slot.get(target, -1)
         if name in ("pickup_meat", "pickup_onion", "pickup_plate"):
             a.holding = spec.gives
             return 0.0, arrive
@@ -263,7 +265,5 @@ class AbstractValuer:
         return 0.0, arrive + 2
 
 
-def _as_agent(pos: Pos):
-    from steakhouse.domain.state import START_FACING, AgentState
-
+def _as_agent(pos: Pos) -> AgentState:
     return AgentState(pos, START_FACING)
