@@ -18,7 +18,28 @@ def test_every_formula_start_is_neutralised(start: str) -> None:
     assert format_cell(Column("x", "text", ""), f"{start}cmd") == f"'{start}cmd"
 
 
-@pytest.mark.parametrize("text", ["plain", "p_0001", " =not first", "'already", "", "1e5", "ü=1"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        " =cmd",  # blanks a spreadsheet trims first
+        "\u00a0\u3000+cmd",
+        "\ufeff=cmd",  # a byte-order mark
+        "\u200b@cmd",  # zero-width space
+        "\ufeff \t-cmd",
+        "\uff1dcmd",  # fullwidth = + - @
+        "\uff0bcmd",
+        "\uff0dcmd",
+        "\uff20cmd",
+        "\ufe66cmd",  # small equals sign
+        "\u2212cmd",  # minus sign
+        " \uff1dcmd",
+    ],
+)
+def test_formula_starts_behind_skipped_or_lookalike_characters_are_neutralised(text: str) -> None:
+    assert neutralise(text) == "'" + text
+
+
+@pytest.mark.parametrize("text", ["plain", "p_0001", " not a formula", "\ufeffplain", "'already", "", "1e5", "ü=1"])
 def test_other_text_is_left_alone(text: str) -> None:
     assert neutralise(text) == text
 

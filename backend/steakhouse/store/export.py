@@ -7,7 +7,8 @@ stays bounded however many ticks a study logged.
 
 Cells: empty = missing / not applicable; booleans `true`/`false`; timestamps ISO 8601 UTC
 (`…Z`); JSON columns compact JSON. Text that a spreadsheet would run as a formula (starting with
-`=`, `+`, `-`, `@`, tab or CR) is prefixed with an apostrophe — see `neutralise`.
+`=`, `+`, `-`, `@`, tab or CR, also behind leading blanks, a BOM, or as a fullwidth sign) is
+prefixed with an apostrophe — see `neutralise`.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import csv
 import io
 import json
 import math
+import re
+import unicodedata
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -43,7 +46,13 @@ from steakhouse.store.export_columns import (
 )
 from steakhouse.store.models import Event, Participant, QuestionnaireAnswer, Trial
 
-FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+FORMULA_SIGNS = ("=", "+", "-", "@")
+FORMULA_STARTS = (*FORMULA_SIGNS, "\t", "\r")
+# What a spreadsheet skips before it looks for a formula sign: blanks (any Unicode space), a
+# byte-order mark, zero-width characters.
+_SKIPPED_LEAD = re.compile(r"^[\s\ufeff\u200b-\u200d\u2060]+")
+# U+2212 MINUS SIGN is not folded to "-" by NFKC, but some spreadsheets read it as one.
+_MINUS_SIGN = "\u2212"
 CHUNK_ROWS = 500
 EVENT_BATCH = 1000
 
@@ -56,9 +65,16 @@ def neutralise(text: str) -> str:
     Excel, LibreOffice and Google Sheets treat `=`, `+`, `-`, `@` (and a leading tab or CR
     before them) as the start of a formula, which can run commands or leak data (CSV
     injection, OWASP). The apostrophe makes them show the text as typed. Only text and JSON
-    columns are neutralised; numbers keep their sign.
+    columns are neutralised; numbers keep their sign. The sign is looked for behind what a
+    spreadsheet skips (` =1`, BOM + `=1`) and in its compatibility forms (fullwidth `＝`, `＋`,
+    `－`, `＠`, the small forms, folded by NFKC), since imports normalise or trim those.
     """
-    return "'" + text if text.startswith(FORMULA_STARTS) else text
+    if text.startswith(FORMULA_STARTS):
+        return "'" + text
+    first = _SKIPPED_LEAD.sub("", text, count=1)[:1]
+    if first and (first == _MINUS_SIGN or unicodedata.normalize("NFKC", first)[:1] in FORMULA_SIGNS):
+        return "'" + text
+    return text
 
 
 def _iso(value: datetime) -> str:
