@@ -9,7 +9,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from .helpers import run_cli, run_cli_json, trials_frame
+from tests.analysis.helpers import run_cli, run_cli_json, trials_frame
 
 EFFECT_KEYS = {"df1", "df2", "F", "p", "p_gg", "eps_gg", "np2"}
 ARGS = ("--dv", "kb_gap_mean", "--dv", "interruptions", "--within", "planner", "layout")

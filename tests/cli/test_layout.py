@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from steakhouse.cli.main import main
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "domain" / "data"
 REPO = Path(__file__).resolve().parents[2]
 GOOD = '''name = "{name}"
 grid = """
