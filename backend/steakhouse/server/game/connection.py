@@ -28,6 +28,9 @@ CLOSE_UNAUTHORIZED = 4401
 CLOSE_FORBIDDEN = 4403
 CLOSE_NOT_FOUND = 4404
 CLOSE_CONFLICT = 4409
+# Try again shortly (with backoff), the same URL: another instance owns this trial right now, or
+# the database is unreachable. A client reconnects on this one; on the others it gives up.
+CLOSE_RETRY = 4503
 
 
 class RateLimiter:
@@ -48,8 +51,9 @@ class RateLimiter:
 
 
 class Connection:
-    def __init__(self, websocket: WebSocket) -> None:
+    def __init__(self, websocket: WebSocket, *, seq: int = 0) -> None:
         self.websocket = websocket
+        self.seq = seq  # order of acceptance in this process (transport.accepted): newer is larger
         self.limiter = RateLimiter()
         self._outbox: deque[tuple[str, str]] = deque()  # (kind, text)
         self._wake = asyncio.Event()

@@ -13,21 +13,17 @@ import json
 import logging
 import time
 from dataclasses import dataclass, field
-from datetime import datetime
 from typing import Any
 
 from steakhouse.server.game.connection import Connection
 from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec
 from steakhouse.server.game.storage import Write
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
+from steakhouse.server.game.trial_time import PauseLog, RunClock, now_iso
 from steakhouse.server.services.trial_params import TrialRuntime
-from steakhouse.store.types import utcnow
+from steakhouse.store.trials import FINISHED
 
 log = logging.getLogger(__name__)
-
-
-def now_iso() -> str:
-    return utcnow().isoformat()
 
 
 def _jsonable(value: Any) -> Any:
@@ -52,17 +48,15 @@ class LiveTrial:
     runner: TrialRunner
     spec: PolicySpec
     status: str
+    clock: RunClock = field(default_factory=RunClock)
+    pauses: PauseLog = field(default_factory=PauseLog)
     conn: Connection | None = None
+    conn_seq: int = 0  # the newest socket that took this trial (transport's sequence number)
     task: asyncio.Task[None] | None = None
     grace: asyncio.Task[None] | None = None
     pending: PendingDecision | None = None
     rows: list[dict[str, Any]] = field(default_factory=list)
-    pause: dict[str, Any] | None = None  # the pause in progress: reason, started_at, tick
-    pause_records: list[dict[str, Any]] = field(default_factory=list)  # ended pauses, for the next row
-    # Times are time.monotonic(): uvloop's loop.time() has only millisecond resolution, and the
-    # planner workers' deadlines are on this clock too.
-    last_run_at: float = 0.0  # when the running clock was last advanced
-    next_at: float = 0.0  # when the next tick is due
+    next_at: float = 0.0  # when the next tick is due (time.monotonic())
     generation: int = 0  # bumped per tick-loop start, so a stale loop stops
     deadline_misses: int = 0
     # The last tick's robot decision, for the admin live view's latency panel.
@@ -71,6 +65,12 @@ class LiveTrial:
     @property
     def trial_id(self) -> str:
         return self.runtime.trial_id
+
+    @property
+    def over(self) -> bool:
+        """The one answer to "is this trial over": ended by the game (its runner's end reason,
+        set by the tick that ended it) or by the lifecycle (done, abandoned)."""
+        return self.runner.over or self.status in FINISHED
 
     @property
     def period(self) -> float:
@@ -83,38 +83,26 @@ class LiveTrial:
 
     # -- pauses --------------------------------------------------------------------------------
     def begin_pause(self, reason: str) -> None:
-        self.runner.elapsed_s += max(0.0, time.monotonic() - self.last_run_at)
-        self.pause = {"reason": reason, "started_at": now_iso(), "tick": self.runner.state.tick}
+        self.clock.stop(time.monotonic())
+        self.pauses.begin(reason, self.runner.state.tick)
 
-    def end_pause(self) -> None:
-        """Record the pause that ends now (on the next row, in the resume point, the metrics)."""
-        if self.pause is None:
-            return
-        ended = now_iso()
-        record = {**self.pause, "ended_at": ended}
-        started = self.pause.get("started_at")
-        record["seconds"] = (
-            round((datetime.fromisoformat(ended) - datetime.fromisoformat(started)).total_seconds(), 3)
-            if started
-            else None
-        )
-        self.runner.pauses.append(record)
-        self.pause_records.append(record)
-        self.pause = None
+    def end_pause(self, now: float) -> None:
+        self.pauses.end()
+        self.clock.start(now)
 
     # -- one tick ------------------------------------------------------------------------------
     def tick(self, pool: PlannerPool, now: float, lateness_ms: float) -> None:
         runner = self.runner
-        runner.elapsed_s += max(0.0, now - self.last_run_at)
-        self.last_run_at = now
+        elapsed = self.clock.read(now)
         limit = self.runtime.time_limit_s
-        time_up = limit is not None and runner.elapsed_s >= limit
+        time_up = limit is not None and elapsed >= limit
         result, planner_ms, error = self.collect_decision()
         robot = runner.robot_move(result, planner_ms=planner_ms, error=error)
         human = runner.human_move()
-        extra: dict[str, Any] = {}
-        if self.pause_records:
-            extra["pauses"], self.pause_records = self.pause_records, []
+        extra: dict[str, Any] = {"elapsed_s": round(elapsed, 3)}
+        ended_pauses = self.pauses.take_unrecorded()
+        if ended_pauses:
+            extra["pauses"] = ended_pauses
         if robot.deadline_miss:
             self.deadline_misses += 1
         row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
@@ -168,8 +156,9 @@ class LiveTrial:
 
     # -- views and persistence -----------------------------------------------------------------
     def frame(self) -> dict[str, Any]:
-        status = "done" if self.runner.over else "running"
-        return self.runner.frame(status=status, time_limit_s=self.runtime.time_limit_s)
+        limit = self.runtime.time_limit_s
+        time_left = None if limit is None else max(0.0, limit - self.clock.elapsed_s)
+        return self.runner.frame(status="done" if self.over else "running", time_left_s=time_left)
 
     def admin_frame(self, *, lateness_ms: float | None) -> dict[str, Any]:
         return self.runner.admin_frame(
@@ -191,8 +180,10 @@ class LiveTrial:
         rows, self.rows = self.rows, []
         snap = self.runner.snapshot()
         snap["saved_at"] = now_iso()
-        if self.pause is not None:
-            snap["paused"] = dict(self.pause)
+        snap["elapsed_s"] = self.clock.elapsed_s
+        snap["pauses"] = list(self.pauses.ended)
+        if self.pauses.current is not None:
+            snap["paused"] = dict(self.pauses.current)
         return Write(self.trial_id, rows, snap, self.runner.state.tick, status)
 
     def put_back(self, write: Write) -> None:

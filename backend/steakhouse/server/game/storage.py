@@ -8,7 +8,7 @@ crash recovery at startup. Every function is one short transaction.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,6 +19,7 @@ from steakhouse.server.game.connection import CLOSE_CONFLICT, CLOSE_FORBIDDEN, C
 from steakhouse.server.game.metrics import participant_summary, trial_metrics
 from steakhouse.server.game.planner_pool import PolicySpec
 from steakhouse.server.game.trial_runner import TrialRunner
+from steakhouse.server.game.trial_time import PauseLog
 from steakhouse.server.services import flow
 from steakhouse.server.services.auth import authorize_trial
 from steakhouse.server.services.catalog import config_of
@@ -43,6 +44,15 @@ class TrialUnavailable(Exception):
     def __init__(self, code: str, message: str, close_code: int) -> None:
         super().__init__(message)
         self.code, self.message, self.close_code = code, message, close_code
+
+
+@dataclass(frozen=True, slots=True)
+class Resumed:
+    """A trial rebuilt from the database: where the game is, how long it ran, its pauses."""
+
+    runner: TrialRunner
+    elapsed_s: float
+    pauses: PauseLog
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,10 +182,10 @@ class TrialStorage:
         log.info("trial %s abandoned: no reconnect within the grace window after restart", trial_id)
 
     # -- resume --------------------------------------------------------------------------------
-    def rebuild(self, runtime: TrialRuntime, fresh: TrialRunner) -> tuple[TrialRunner, dict[str, Any]]:
-        """The runner at the last stored tick, and the pause that ends when it resumes: from the
-        resume point, checked by replaying the stored events; from the events alone when they
-        disagree. Raises ValueError when neither works."""
+    def rebuild(self, runtime: TrialRuntime, fresh: TrialRunner) -> Resumed:
+        """The trial at its last stored tick, with its running time and pauses (the one in
+        progress ends when it resumes): from the resume point, checked by replaying the stored
+        events; from the events alone when they disagree. Raises ValueError when neither works."""
         with self.db.session() as session:
             rows = self._payloads(session, runtime.trial_id)
         snap = runtime.last_state
@@ -184,12 +194,18 @@ class TrialStorage:
             runner.restore(snap)
             result = replay(runner.layout, runtime.seed, rows, paths=runner.kitchen.paths)
             if result.ok and state_digest(result.final) == snap.get("digest") == state_digest(runner.state):
-                pause = dict(snap.get("paused") or {"reason": "server_restart", "started_at": snap.get("saved_at")})
-                pause["tick"] = runner.state.tick
-                return runner, pause
+                current = dict(snap.get("paused") or {"reason": "server_restart", "started_at": snap.get("saved_at")})
+                current["tick"] = runner.state.tick
+                pauses = PauseLog(current=current, ended=[dict(p) for p in snap.get("pauses", [])])
+                return Resumed(runner, float(snap.get("elapsed_s", 0.0)), pauses)
             log.warning("trial %s: stored resume point does not match its events; rebuilding", runtime.trial_id)
         rebuilt = TrialRunner.from_rows(fresh.kitchen, seed=runtime.seed, max_ticks=fresh.max_ticks, rows=rows)
-        return rebuilt, {"reason": "server_restart", "started_at": None, "tick": rebuilt.state.tick}
+        last = max(rows, key=lambda r: int(r["tick"])) if rows else {}
+        pauses = PauseLog(
+            current={"reason": "server_restart", "started_at": None, "tick": rebuilt.state.tick},
+            ended=[dict(p) for r in rows for p in (r.get("pauses") or []) if isinstance(p, Mapping)],
+        )
+        return Resumed(rebuilt, float(last.get("elapsed_s") or 0.0), pauses)
 
     def mark_interrupted(self, trial_id: str) -> None:
         with self.db.session() as session:

@@ -97,8 +97,6 @@ class TrialRunner:
         self.robot_events: tuple[Event, ...] = ()
         self.robot_subtask: str | None = None
         self.robot_info: dict[str, Any] = {}
-        self.elapsed_s = 0.0  # running time (pauses excluded), kept by the manager
-        self.pauses: list[dict[str, Any]] = []
         self.end_reason: str | None = None
         self.memory_restored = True  # False after a resume that had to start a fresh memory
 
@@ -223,7 +221,6 @@ class TrialRunner:
             "planner_error": robot.error,
             "robot_info": robot.info,
             "lateness_ms": round(lateness_ms, 3),
-            "elapsed_s": round(self.elapsed_s, 3),
             "events": [event_to_dict(e) for e in events],
             "delivered": after.delivered,
             "orders_left": after.orders_left,
@@ -241,8 +238,7 @@ class TrialRunner:
         self.end_reason = self.end_reason or reason
 
     # -- frames --------------------------------------------------------------------------------
-    def frame(self, *, status: str, time_limit_s: float | None = None) -> dict[str, Any]:
-        time_left = None if time_limit_s is None else max(0.0, time_limit_s - self.elapsed_s)
+    def frame(self, *, status: str, time_left_s: float | None = None) -> dict[str, Any]:
         return participant_frame(
             self.layout,
             self.fov,
@@ -250,7 +246,7 @@ class TrialRunner:
             human_subtask=self.subtask,
             status=status,
             ticks_left=max(0, self.max_ticks - self.state.tick),
-            time_left_s=time_left,
+            time_left_s=time_left_s,
         )
 
     def admin_frame(
@@ -293,8 +289,6 @@ class TrialRunner:
             "memory_fresh": self.memory_fresh or not restorable,
             "robot_events": [event_to_dict(e) for e in self.robot_events],
             "robot_subtask": self.robot_subtask,
-            "elapsed_s": self.elapsed_s,
-            "pauses": list(self.pauses),
             "end_reason": self.end_reason,
         }
 
@@ -313,8 +307,6 @@ class TrialRunner:
                 self.memory_fresh, self.memory_restored = True, False
         self.robot_events = tuple(event_from_dict(e) for e in snap.get("robot_events", []))
         self.robot_subtask = snap.get("robot_subtask")
-        self.elapsed_s = float(snap.get("elapsed_s", 0.0))
-        self.pauses = list(snap.get("pauses", []))
         self.end_reason = snap.get("end_reason")
 
     @classmethod
@@ -343,8 +335,6 @@ class TrialRunner:
             info = last.get("robot_info") or {}
             named = info.get("subtask") if isinstance(info, Mapping) else None
             runner.robot_subtask = named if isinstance(named, str) and named in subtasks.SPECS else None
-            runner.elapsed_s = float(last.get("elapsed_s") or 0.0)
             runner.end_reason = last.get("end_reason")
-            runner.pauses = [dict(p) for r in rows for p in (r.get("pauses") or []) if isinstance(p, Mapping)]
             runner.memory_restored = False
         return runner
