@@ -21,6 +21,8 @@ from websockets.exceptions import ConnectionClosed
 from steakhouse.bots.policy import BotPolicy, questionnaire_answers
 
 RECONNECTS = 5
+CLOSE_RETRY = 4503  # the server's "try again shortly" close code (DESIGN.md, docs/websocket.md)
+RETRY_MAX_S = 2.0
 
 
 class BotError(RuntimeError):
@@ -41,6 +43,7 @@ class TrialReport:
     interrupts: int = 0
     errors: dict[str, int] = field(default_factory=dict)
     reconnects: int = 0
+    retries: int = 0  # sockets closed with CLOSE_RETRY (the trial owned elsewhere for now)
     end: dict[str, Any] | None = None  # the trial_end message
     seconds: float = 0.0
 
@@ -167,6 +170,12 @@ class ScriptedParticipant:
             except (ConnectionClosed, OSError) as exc:
                 if trial.end is not None:
                     break
+                if isinstance(exc, ConnectionClosed) and exc.rcvd is not None and exc.rcvd.code == CLOSE_RETRY:
+                    # Another instance owns the trial for now (or the database is down): the
+                    # documented "try again" code, retried with backoff until the trial timeout.
+                    trial.retries += 1
+                    await asyncio.sleep(min(RETRY_MAX_S, 0.1 * 2 ** min(trial.retries, 6)))
+                    continue
                 trial.reconnects += 1
                 if trial.reconnects > RECONNECTS:
                     raise BotError(f"lost the trial socket {trial.reconnects} times: {exc}") from exc

@@ -11,6 +11,9 @@ export const SocketState = Object.freeze({
   CLOSED: "closed",
 });
 
+/** The server's "try again shortly" close code (docs/websocket.md). */
+export const RETRY_CODE = 4503;
+
 /** ws(s)://host/path for a path on this page's origin. */
 export function wsUrl(path) {
   const scheme = location.protocol === "https:" ? "wss:" : "ws:";
@@ -83,7 +86,13 @@ export class ReconnectingSocket {
         this.setState(SocketState.CLOSED);
         return;
       }
-      // 1008 (policy) and 4xxx application codes say "this will not work": do not hammer.
+      // 4503 says "try again shortly" (another server instance owns the trial for now, or the
+      // database is briefly unreachable): back off and retry the same URL.
+      if (event.code === RETRY_CODE) {
+        this.scheduleReconnect(event.reason || "the server asked to retry");
+        return;
+      }
+      // 1008 (policy) and the other 4xxx application codes say "this will not work": do not hammer.
       if (event.code === 1008 || (event.code >= 4000 && event.code < 5000)) {
         this.setState(SocketState.CLOSED, { code: event.code, reason: event.reason });
         this.handlers.onGiveUp?.(event.reason || `closed by the server (code ${event.code})`, event.code);
