@@ -68,6 +68,12 @@ def world_status(layout: Layout, state: WorldState, var: KbVariable) -> str:
     return state.robot.holding or "nothing"
 
 
+def world_dict(layout: Layout, state: WorldState) -> dict[str, str]:
+    """The world's status of every KB variable, keyed like KnowledgeBase.to_dict (the truth the
+    dashboard compares the human's KB with; the browser never derives it itself)."""
+    return {v.key: world_status(layout, state, v) for v in variables(layout)}
+
+
 @dataclass(frozen=True, slots=True)
 class KnowledgeBase:
     values: tuple[str, ...]  # acknowledged status per variable

@@ -8,20 +8,7 @@ import { fromAdminFrame } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { subtaskLabel } from "../ui/labels.js";
 import { auth, adminApi } from "./auth.js";
-import { LatencyStats, Overlays, truthOf } from "./overlays.js";
-
-/** Station totals from the frame's tiles (cook/chop/wash times) for the truth column. */
-function timesOf(frame) {
-  const times = { cook_time: Infinity, chop_time: Infinity, wash_time: Infinity };
-  for (const t of frame.tiles ?? []) {
-    const s = t.station;
-    if (!s) continue;
-    if (s.kind === "grill") times.cook_time = s.total;
-    if (s.kind === "board") times.chop_time = s.total;
-    if (s.kind === "sink") times.wash_time = s.total;
-  }
-  return times;
-}
+import { LatencyStats, Overlays, timingsText } from "./overlays.js";
 
 export async function showLive(app, trialId) {
   const trial = await adminApi.trial(trialId);
@@ -58,7 +45,6 @@ export async function showLive(app, trialId) {
     const hasLatency = "planner_ms" in frame;
     if (fresh && hasLatency) latency.add(frame.planner_ms, frame.planner_ms === null);
     if (typeof frame.deadline_misses === "number") latency.misses = frame.deadline_misses;
-    const truth = frame.state ? truthOf(frame.grid, frame.state, timesOf(frame)) : null;
     overlays.update({
       info: [
         ["tick", String(frame.tick)],
@@ -68,9 +54,10 @@ export async function showLive(app, trialId) {
         ["robot's subtask", subtaskLabel(frame.robot?.subtask)],
         ["ticks left", String(frame.ticks_left ?? "–")],
         ["tick lateness", frame.lateness_ms === null || frame.lateness_ms === undefined ? "–" : `${frame.lateness_ms.toFixed(1)} ms`],
+        ["station times", timingsText(trial.start.timings)],
       ],
       kb: frame.kb ?? null,
-      truth,
+      truth: frame.truth ?? null, // computed by the server's perception code
       belief: frame.robot_info?.belief ?? null,
       actual: frame.human?.subtask ?? null,
       latency: latency.summary(hasLatency ? frame.planner_ms : undefined, frame.fallback),

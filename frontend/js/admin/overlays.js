@@ -1,37 +1,16 @@
 // The researcher's overlays beside the full kitchen, shared by the live view and the replay:
 // the human's KB next to the truth, the robot's belief over the human's subtask, and the
 // planner's latency. Differences are marked with a symbol and bold text, not colour alone.
+// Every status shown comes from the server (the KB and the world's truth alike, written by
+// perception/knowledge.py): nothing here derives a status from the state.
 
-import { positionsOf } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { objectLabel, subtaskLabel } from "../ui/labels.js";
 
-// Status strings as perception/knowledge.py writes them, so KB and truth compare exactly.
-function grillStatus(v, total) {
-  return v === null || v === undefined ? "empty" : v >= total ? "ready" : "cooking";
-}
-function boardStatus(v, total) {
-  return v === null || v === undefined ? "empty" : v >= total ? "garnish" : `onion:${v}`;
-}
-function sinkStatus(v, total) {
-  return v === null || v === undefined ? "empty" : v >= total ? "clean" : `dirty:${v}`;
-}
-
-/** The world's value of every KB variable ("grill@x,y", ..., "robot_holding"). */
-export function truthOf(grid, state, times) {
-  const out = {};
-  const kinds = [
-    ["grill", "P", state.grills, (v) => grillStatus(v, times.cook_time)],
-    ["board", "B", state.boards, (v) => boardStatus(v, times.chop_time)],
-    ["sink", "W", state.sinks, (v) => sinkStatus(v, times.wash_time)],
-  ];
-  for (const [kind, ch, values, status] of kinds) {
-    positionsOf(grid, ch).forEach(([x, y], i) => {
-      out[`${kind}@${x},${y}`] = status(values?.[i] ?? null);
-    });
-  }
-  out.robot_holding = state.agents[1].holding ?? "nothing";
-  return out;
+/** "cook 10 · chop 2 · wash 2": the station timings the server sent with the trial. */
+export function timingsText(timings) {
+  if (!timings) return "–";
+  return `cook ${timings.cook_time} · chop ${timings.chop_time} · wash ${timings.wash_time}`;
 }
 
 function varLabel(k) {
@@ -66,7 +45,7 @@ export class Overlays {
   }
 
   /**
-   * info: [[label, value], ...]; kb, truth: {key: status}; belief: {subtask: p};
+   * info: [[label, value], ...]; kb, truth: {key: status} as the server sent them; belief: {subtask: p};
    * actual: the human's subtask; latency: {now, p50, p95, misses, fallback}
    */
   update({ info = [], kb = null, truth = null, belief = null, actual = null, latency = null }) {

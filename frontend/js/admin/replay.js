@@ -1,15 +1,16 @@
 // Replay of a trial from its stored per-tick events: a scrubber, play/pause, speed, the same
 // overlays as the live view, and markers on the timeline for subtask choices and interrupts.
 //
-// Step 0 is the start of the trial (built from the layout); step i > 0 is the world after the
-// i-th stored tick, shown with that tick's FOV, KB, belief and planner latency.
+// Step 0 is the start of the trial (sent by the server with the trial); step i > 0 is the world
+// after the i-th stored tick, shown with that tick's FOV, KB, belief and planner latency, and
+// the truth the server computed for it.
 
 import { KitchenView } from "../render/kitchen.js";
-import { fromWorld, positionsOf } from "../render/scene.js";
+import { fromWorld } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { subtaskLabel } from "../ui/labels.js";
 import { adminApi } from "./auth.js";
-import { LatencyStats, Overlays, truthOf } from "./overlays.js";
+import { LatencyStats, Overlays, timingsText } from "./overlays.js";
 
 const SPEEDS = [0.25, 0.5, 1, 2, 4, 8];
 const BASE_HZ = 4; // 1x = the paper's pace, four ticks a second
@@ -19,7 +20,7 @@ async function allEvents(trialId) {
   let after = -1;
   for (;;) {
     const page = await adminApi.get(`/api/admin/trials/${encodeURIComponent(trialId)}/events?after_tick=${after}&limit=5000`);
-    rows.push(...page.events.map((e) => e.payload));
+    rows.push(...page.events.map((e) => ({ ...e.payload, truth: e.truth })));
     if (page.next_after_tick === null || page.next_after_tick === undefined || !page.events.length) break;
     after = page.next_after_tick;
   }
@@ -27,31 +28,11 @@ async function allEvents(trialId) {
   return rows;
 }
 
-/** The state before the first tick: both agents on their starts facing up, stations empty. */
-function initialState(layout) {
-  const grid = layout.grid;
-  const [human] = positionsOf(grid, "1");
-  const [robot] = positionsOf(grid, "2");
-  const none = (ch) => positionsOf(grid, ch).map(() => null);
-  return {
-    tick: 0,
-    agents: [
-      { pos: human, facing: [0, -1], holding: null },
-      { pos: robot, facing: [0, -1], holding: null },
-    ],
-    grills: none("P"),
-    boards: none("B"),
-    sinks: none("W"),
-    counters: [],
-    delivered: 0,
-    orders: layout.orders,
-  };
-}
-
 export async function showReplay(app, trialId) {
   const trial = await adminApi.trial(trialId);
   const [layout, rows] = await Promise.all([adminApi.get(`/api/admin/layouts/${encodeURIComponent(trial.layout)}`), allEvents(trialId)]);
-  const steps = [{ state: initialState(layout), row: null }, ...rows.map((row) => ({ state: row.state, row }))];
+  const start = trial.start;
+  const steps = [{ state: start.state, kb: start.kb, truth: start.truth, row: null }, ...rows.map((row) => ({ state: row.state, kb: row.kb ?? null, truth: row.truth, row }))];
   const last = steps.length - 1;
 
   // Latency percentiles up to each step, so scrubbing shows what was known at that point.
@@ -121,10 +102,9 @@ export async function showReplay(app, trialId) {
   function show(i, animate) {
     index = Math.max(0, Math.min(last, i));
     scrubber.value = String(index);
-    const { state, row } = steps[index];
+    const { state, kb, truth, row } = steps[index];
     view.show(fromWorld(layout, state, row?.fov ?? null), animate ? Math.min(250, 900 / (BASE_HZ * Number(speed.value))) : 0);
     tickText.textContent = `step ${index} of ${last}${row ? ` (tick ${row.tick})` : " (start)"}`;
-    const truth = truthOf(layout.grid, state, layout);
     const s = stats[index];
     overlays.update({
       info: [
@@ -135,8 +115,9 @@ export async function showReplay(app, trialId) {
         ["picked this tick", row?.subtask_picked ? subtaskLabel(row.subtask_picked) : "–"],
         ["orders left", String(row?.orders_left ?? state.orders - state.delivered)],
         ["robot in FOV", row ? (row.robot_in_fov ? "yes" : "no") : "–"],
+        ["station times", timingsText(start.timings)],
       ],
-      kb: row?.kb ?? truth,
+      kb,
       truth,
       belief: row?.robot_info?.belief ?? null,
       actual: row?.subtask ?? null,

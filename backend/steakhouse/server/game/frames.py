@@ -21,6 +21,7 @@ from steakhouse.domain.layout import Layout, Pos
 from steakhouse.domain.state import AgentState, WorldState
 from steakhouse.domain.subtasks import available
 from steakhouse.perception.fov import FovTable
+from steakhouse.perception.knowledge import world_dict
 
 _STATION_KINDS = {tiles.GRILL: "grill", tiles.BOARD: "board", tiles.SINK: "sink"}
 
@@ -142,6 +143,7 @@ def admin_frame(
         "orders_left": state.orders_left,
         "delivered": state.delivered,
         "state": state.to_dict(),
+        "truth": world_dict(layout, state),  # the KB overlay's truth column, as the engine computes it
     }
     if extra:
         frame.update(extra)

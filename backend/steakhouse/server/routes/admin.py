@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Response, status
 
-from steakhouse.domain.layout import available_layouts
+from steakhouse.domain.layout import Layout, available_layouts, resolve_layout
 from steakhouse.server.deps import SessionDep, StateDep, require_admin
 from steakhouse.server.schemas.admin import (
     CounterbalanceFill,
@@ -16,7 +16,7 @@ from steakhouse.server.schemas.admin import (
     StudyPut,
     StudyPutResult,
     StudySummary,
-    TrialAdmin,
+    TrialDetail,
 )
 from steakhouse.server.services import admin_views
 from steakhouse.store import participants as participant_store
@@ -107,21 +107,32 @@ def exclude_participant(participant_id: str, body: ExclusionCreate, session: Ses
     return admin_views.exclude(session, participant=_participant(session, participant_id), reason=body.reason)
 
 
-@router.get("/trials/{trial_id}", response_model=TrialAdmin)
-def read_trial(trial_id: str, session: SessionDep) -> TrialAdmin:
+def _layout_of(state: StateDep, trial: Trial) -> Layout:
+    return resolve_layout(trial.layout, state.settings.layouts_dir)
+
+
+@router.get("/trials/{trial_id}", response_model=TrialDetail)
+def read_trial(trial_id: str, session: SessionDep, state: StateDep) -> TrialDetail:
+    """A trial with its start (initial state, KB truth, station timings) as the engine builds it."""
     trial = _trial(session, trial_id)
-    return admin_views.trial_admin(trial, answer_store.answers_for_trial(session, trial_id=trial.id))
+    answers = answer_store.answers_for_trial(session, trial_id=trial.id)
+    return admin_views.trial_detail(trial, answers, _layout_of(state, trial))
 
 
 @router.get("/trials/{trial_id}/events", response_model=EventPage)
 def read_events(
     trial_id: str,
     session: SessionDep,
+    state: StateDep,
     after_tick: int = Query(default=-1, description="only ticks after this one"),
     limit: int = Query(default=1000, ge=1, le=10_000),
 ) -> EventPage:
-    """A trial's stored per-tick events, in tick order, a page at a time."""
-    return admin_views.events_page(session, trial=_trial(session, trial_id), after_tick=after_tick, limit=limit)
+    """A trial's stored per-tick events, in tick order, a page at a time, each with the world's
+    status of every KB variable after that tick (`truth`)."""
+    trial = _trial(session, trial_id)
+    return admin_views.events_page(
+        session, trial=trial, layout=_layout_of(state, trial), after_tick=after_tick, limit=limit
+    )
 
 
 @router.get("/layouts/{name}", response_model=LayoutAdmin)

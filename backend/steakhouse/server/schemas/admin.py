@@ -74,6 +74,25 @@ class TrialAdmin(BaseModel):
     questionnaire: dict[str, int | float | str]
 
 
+class StationTimings(BaseModel):
+    cook_time: int = Field(description="ticks a steak cooks on a grill")
+    chop_time: int = Field(description="chops to turn an onion into garnish")
+    wash_time: int = Field(description="rinses to clean a dirty plate")
+
+
+class TrialStart(BaseModel):
+    """The trial before its first tick, from the engine (the dashboard never rebuilds it)."""
+
+    state: dict[str, Any] = Field(description="the initial world state (WorldState.to_dict)")
+    truth: dict[str, str] = Field(description="the world's status of each KB variable at the start")
+    kb: dict[str, str] = Field(description="the human's KB at the start (perception/knowledge.py)")
+    timings: StationTimings
+
+
+class TrialDetail(TrialAdmin):
+    start: TrialStart
+
+
 class ParticipantAdmin(BaseModel):
     participant_id: str
     external_ids: dict[str, str]
@@ -120,6 +139,9 @@ class EventPublic(BaseModel):
     tick: int
     payload: dict[str, Any]
     created_at: datetime
+    truth: dict[str, str] | None = Field(
+        default=None, description="the world's status of each KB variable after this tick (null: no state stored)"
+    )
 
 
 class EventPage(BaseModel):

@@ -6,18 +6,24 @@ from collections.abc import Collection
 
 from sqlalchemy.orm import Session
 
+from steakhouse.domain.layout import Layout
+from steakhouse.domain.state import WorldState, initial_state
+from steakhouse.perception.knowledge import world_dict
 from steakhouse.server.schemas.admin import (
     CounterbalanceFill,
     EventPage,
     EventPublic,
     OrderFill,
     ParticipantAdmin,
+    StationTimings,
     StudyDetail,
     StudyPut,
     StudyPutResult,
     StudySummary,
     StudyVersionInfo,
     TrialAdmin,
+    TrialDetail,
+    TrialStart,
 )
 from steakhouse.server.services.catalog import config_of, store_config
 from steakhouse.server.services.enrollment import active_cutoff
@@ -133,6 +139,23 @@ def trial_admin(trial: Trial, answers: dict[str, int | float | str]) -> TrialAdm
     )
 
 
+def trial_detail(trial: Trial, answers: dict[str, int | float | str], layout: Layout) -> TrialDetail:
+    """The trial with its start as the engine builds it: the dashboard's step 0 and timings."""
+    start = initial_state(layout)
+    truth = world_dict(layout, start)
+    return TrialDetail(
+        **trial_admin(trial, answers).model_dump(),
+        start=TrialStart(
+            state=start.to_dict(),
+            truth=truth,
+            kb=truth,  # the KB starts equal to the world (perception/knowledge.py, KnowledgeModel.initial)
+            timings=StationTimings(
+                cook_time=layout.cook_time, chop_time=layout.chop_time, wash_time=layout.wash_time
+            ),
+        ),
+    )
+
+
 def participant_admin(session: Session, *, participant: Participant) -> ParticipantAdmin:
     config = config_of(participant.study_version)
     cutoff = active_cutoff(config, utcnow())
@@ -199,10 +222,20 @@ def exclude(session: Session, *, participant: Participant, reason: str) -> Parti
     return participant_admin(session, participant=participant)
 
 
-def events_page(session: Session, *, trial: Trial, after_tick: int, limit: int) -> EventPage:
+def events_page(session: Session, *, trial: Trial, layout: Layout, after_tick: int, limit: int) -> EventPage:
+    """A page of stored ticks, each with the world's KB-variable statuses after it (the truth
+    column of the dashboard's KB overlay), computed here by the engine's own perception code."""
     events = trial_store.list_events(session, trial_id=trial.id, after_tick=after_tick, limit=limit)
+
+    def truth(payload: dict) -> dict[str, str] | None:
+        state = payload.get("state")
+        return world_dict(layout, WorldState.from_dict(state)) if isinstance(state, dict) else None
+
     return EventPage(
         trial_id=trial.id,
-        events=[EventPublic(tick=e.tick, payload=e.payload, created_at=e.created_at) for e in events],
+        events=[
+            EventPublic(tick=e.tick, payload=e.payload, created_at=e.created_at, truth=truth(e.payload))
+            for e in events
+        ],
         next_after_tick=events[-1].tick if len(events) == limit else None,
     )
