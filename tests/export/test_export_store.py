@@ -30,6 +30,7 @@ TRIALS_FIXED_HEADER = [
     "planner_ms_p95", "deadline_misses", "lateness_ms_p50", "lateness_ms_p99", "lateness_ms_max",
     "pauses", "paused_s", "q_tlx_mental", "q_tlx_physical", "q_tlx_temporal",
     "q_tlx_performance", "q_tlx_effort", "q_tlx_frustration", "q_comments", "q_tlx_raw",
+    "view",
 ]
 
 

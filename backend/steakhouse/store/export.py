@@ -180,6 +180,7 @@ def _trial_key(trial: Trial, context: ExportContext) -> Row:
         "planner": trial.planner,
         "planner_effective": trial.planner_effective,
         "layout": trial.layout,
+        "view": trial.view,
     }
 
 

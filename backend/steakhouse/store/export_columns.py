@@ -111,6 +111,13 @@ PLANNER_EFFECTIVE = Column(
     "the assigned one and substituted `greedy` (logged at startup).",
 )
 LAYOUT = Column("layout", "text", "Kitchen layout of the trial (within factor).")
+VIEW = Column(
+    "view",
+    "text",
+    "How the participant saw the trial: top_down (the masked map) | first_person (the same "
+    "masked frames in 3D from the human's eyes). A within or between factor when the study "
+    "varies it (`factors.view` / `between.view`), else the study's one view.",
+)
 
 
 def _external_columns(context: ExportContext) -> list[Column]:
@@ -295,6 +302,7 @@ def trial_columns(context: ExportContext) -> list[Column]:
         Column("duration_s", "number", "ended_at − started_at.", "s"),
         *METRIC_COLUMNS,
         *questionnaire_score_columns(context),
+        VIEW,  # appended last: existing column positions stay as they were
     ]
 
 

@@ -122,6 +122,8 @@ class Trial(Base):
     planner_effective: Mapped[str] = mapped_column(String(64))
     planner_params: Mapped[dict[str, Any]] = mapped_column(JSONType, default=dict)
     layout: Mapped[str] = mapped_column(String(64))
+    # How the participant sees this trial: top_down | first_person (a study factor, or fixed).
+    view: Mapped[str] = mapped_column(String(20), default="top_down", server_default="top_down")
     seed: Mapped[int] = mapped_column(BigInteger)
     # pending | running | paused | interrupted | done | abandoned
     status: Mapped[str] = mapped_column(String(20), default="pending")

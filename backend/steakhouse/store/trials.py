@@ -54,6 +54,7 @@ def create_trial(
     planner_params: Mapping[str, Any],
     layout: str,
     seed: int,
+    view: str = "top_down",
 ) -> Trial:
     trial = Trial(
         id=trial_id,
@@ -64,6 +65,7 @@ def create_trial(
         planner_effective=planner_effective,
         planner_params=dict(planner_params),
         layout=layout,
+        view=view,
         seed=seed,
         status=PENDING,
     )

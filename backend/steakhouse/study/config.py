@@ -10,7 +10,9 @@ Shape (see `studies/paper_2x2.toml` for a full example)::
     trials_per_condition, tick_hz, fov_degrees, kb_delay, horizon, time_limit_s,
     disconnect_grace_s, session_timeout_minutes
     [practice]       layout, planner, horizon, time_limit_s, questionnaire
-    [factors]        planner = [...], layout = [...]   # the within-subject factors
+    view = "top_down" | "first_person", remember_seen   # the participant's view (one for all)
+    [factors]        planner = [...], layout = [...], view = [...]   # the within-subject factors
+    [between]        view = [...]                 # or the view as a between-subject factor
     [planners.NAME]  scalar parameters of that planner level
     [questionnaire]  preset ("likert" | "nasa_tlx" | "likert+nasa_tlx" | "none"), items = [...]
     [completion]     code, redirect_url
@@ -42,6 +44,17 @@ from steakhouse.study.questionnaires import PRESETS, QuestionnaireItem
 
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]{0,63}$")]
 Scalar = bool | int | float | str
+# How the participant sees the kitchen: the paper's masked map, or the same masked frames drawn
+# in 3D from the human's eyes.
+View = Literal["top_down", "first_person"]
+DEFAULT_VIEW: View = "top_down"
+
+
+def _no_repeats(levels: tuple[str, ...] | None) -> tuple[str, ...] | None:
+    dupes = sorted({lv for lv in levels or () if levels.count(lv) > 1})
+    if dupes:
+        raise ValueError(f"levels must be unique, repeated: {', '.join(dupes)}")
+    return levels
 
 
 class _Strict(BaseModel):
@@ -56,21 +69,26 @@ class Practice(_Strict):
     horizon: int | None = Field(default=None, ge=1, le=100_000)
     time_limit_s: float | None = Field(default=None, gt=0)
     questionnaire: bool = False
+    # None: the view of the participant's first measured trial.
+    view: View | None = None
 
 
 class Factors(_Strict):
-    """The two within-subject factors; every participant plays every planner x layout cell."""
+    """The within-subject factors; every participant plays every planner x layout (x view) cell."""
 
     planner: tuple[Name, ...] = Field(min_length=1)
     layout: tuple[Name, ...] = Field(min_length=1)
+    view: tuple[View, ...] | None = Field(default=None, min_length=1)
 
-    @field_validator("planner", "layout")
-    @classmethod
-    def _unique(cls, levels: tuple[str, ...]) -> tuple[str, ...]:
-        dupes = sorted({lv for lv in levels if levels.count(lv) > 1})
-        if dupes:
-            raise ValueError(f"levels must be unique, repeated: {', '.join(dupes)}")
-        return levels
+    _unique = field_validator("planner", "layout", "view")(_no_repeats)
+
+
+class Between(_Strict):
+    """Between-subject factors: each participant is assigned one level for all their trials."""
+
+    view: tuple[View, ...] = Field(min_length=1)
+
+    _unique = field_validator("view")(_no_repeats)
 
 
 class Questionnaire(_Strict):
@@ -108,6 +126,10 @@ class StudyConfig(_Strict):
     trials_per_condition: int = Field(default=1, ge=1, le=20)
     tick_hz: float = Field(default=4.0, gt=0, le=60)
     fov_degrees: float = Field(default=120.0, gt=0, le=360)
+    # The view of every trial, unless `factors.view` or `between.view` makes it a factor.
+    view: View | None = None
+    # First person only: draw objects last seen on tiles now out of view, dimmed, as remembered.
+    remember_seen: bool = False
     kb_delay: int = Field(default=3, ge=0, le=100)
     # None: each layout's own horizon (from its TOML file).
     horizon: int | None = Field(default=None, ge=1, le=100_000)
@@ -117,6 +139,7 @@ class StudyConfig(_Strict):
     session_timeout_minutes: float = Field(default=60.0, gt=0)
     practice: Practice | None = None
     factors: Factors
+    between: Between | None = None
     planners: dict[Name, dict[Name, Scalar]] = Field(default_factory=dict)
     questionnaire: Questionnaire = Questionnaire()
     completion: Completion
@@ -132,10 +155,42 @@ class StudyConfig(_Strict):
             )
         return self
 
+    @model_validator(mode="after")
+    def _one_view_setting(self) -> StudyConfig:
+        given = [
+            name
+            for name, value in (
+                ("view", self.view),
+                ("factors.view", self.factors.view),
+                ("between.view", self.between.view if self.between else None),
+            )
+            if value is not None
+        ]
+        if len(given) > 1:
+            raise ValueError(f"the view is set twice ({' and '.join(given)}): give one of them")
+        return self
+
+    @property
+    def view_factor(self) -> Literal["within", "between"] | None:
+        """How the view varies: None when one view is used for the whole study."""
+        if self.factors.view is not None:
+            return "within"
+        return "between" if self.between is not None else None
+
     @property
     def conditions(self) -> tuple[Condition, ...]:
-        """Every planner x layout cell, planner-major, in the order the file lists them."""
-        return tuple(Condition(p, lay) for p, lay in product(self.factors.planner, self.factors.layout))
+        """Every within-subject cell, planner-major, in the order the file lists them.
+
+        A between-subject view is not part of a condition here: `counterbalance.condition_orders`
+        gives each order once per level.
+        """
+        views: tuple[str | None, ...] = self.factors.view or (None,)
+        return tuple(
+            Condition(p, lay, v) for p, lay, v in product(self.factors.planner, self.factors.layout, views)
+        )
+
+    def view_of(self, condition: Condition) -> str:
+        return condition.view or self.view or DEFAULT_VIEW
 
     def planner_params(self, planner: str) -> dict[str, Scalar]:
         return dict(self.planners.get(planner, {}))
@@ -152,10 +207,14 @@ class StudyConfig(_Strict):
 class Condition:
     planner: str
     layout: str
+    # Set only when the view is a factor (then it is part of the label and the order key); None:
+    # the study's one view, and labels stay `planner/layout` as before the view existed.
+    view: str | None = None
 
     @property
     def label(self) -> str:
-        return f"{self.planner}/{self.layout}"
+        base = f"{self.planner}/{self.layout}"
+        return base if self.view is None else f"{base}/{self.view}"
 
 
 def _loc(loc: tuple[int | str, ...]) -> str:
@@ -169,7 +228,7 @@ def _loc(loc: tuple[int | str, ...]) -> str:
 
 
 def _known_keys() -> list[str]:
-    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Questionnaire, Completion]
+    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Between, Questionnaire, Completion]
     models.append(QuestionnaireItem)
     return sorted({name for model in models for name in model.model_fields})
 

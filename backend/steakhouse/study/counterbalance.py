@@ -3,7 +3,10 @@
 `latin_square` gives a balanced Latin square (Williams design): every condition takes every
 position equally often and every condition directly follows every other equally often. For an
 even number of conditions that takes n orders; for an odd number, n orders plus their reverses.
-`permutations` gives all n! orders.
+`permutations` gives all n! orders. A between-subject factor (`[between] view`) multiplies the
+orders: every order once per level, interleaved (order 0 at each level, then order 1, ...), so
+the fewest-filled choice below alternates the levels as participants arrive and balances orders
+within each level.
 
 The choice is a pure function of the per-order counts, so it is deterministic given the database
 state those counts come from; the caller makes it safe under concurrency by counting and
@@ -13,6 +16,7 @@ inserting inside one serialised transaction.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from itertools import permutations
 
 from steakhouse.study.config import Condition, StudyConfig
@@ -34,8 +38,12 @@ def condition_orders(config: StudyConfig) -> list[tuple[Condition, ...]]:
     """The orders this study counterbalances over, as tuples of conditions."""
     conds = config.conditions
     if config.counterbalance == "permutations":
-        return [tuple(conds[i] for i in perm) for perm in permutations(range(len(conds)))]
-    return [tuple(conds[i] for i in row) for row in balanced_latin_square(len(conds))]
+        within = [tuple(conds[i] for i in perm) for perm in permutations(range(len(conds)))]
+    else:
+        within = [tuple(conds[i] for i in row) for row in balanced_latin_square(len(conds))]
+    if config.between is None:
+        return within
+    return [tuple(replace(c, view=level) for c in order) for order in within for level in config.between.view]
 
 
 def order_key(order: Sequence[Condition]) -> str:

@@ -45,7 +45,9 @@ def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateD
         token=entry.token,
         resumed=entry.resumed,
         trials=[
-            TrialPublic(trial_id=t.id, position=t.position, practice=t.practice, layout=t.layout)
+            TrialPublic(
+                trial_id=t.id, position=t.position, practice=t.practice, layout=t.layout, view=t.view
+            )
             for t in participant.trials
         ],
     )
@@ -79,6 +81,7 @@ def progress_public(progress: flow.Progress) -> ProgressPublic:
                 position=row.trial.position,
                 practice=row.trial.practice,
                 layout=row.trial.layout,
+                view=row.trial.view,
                 status=row.trial.status,
                 questionnaire=row.questionnaire,
             )

@@ -65,6 +65,7 @@ class TrialAdmin(BaseModel):
     planner_effective: str
     planner_params: dict[str, Any]
     layout: str
+    view: str
     seed: int
     status: str
     started_at: datetime | None

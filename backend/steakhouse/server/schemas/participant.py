@@ -24,6 +24,8 @@ class TrialPublic(BaseModel):
     position: int
     practice: bool
     layout: str
+    # top_down | first_person: which renderer the game page uses (the frames are the same).
+    view: str = "top_down"
 
 
 class TrialStatusPublic(TrialPublic):
@@ -80,6 +82,8 @@ class TrialDetailPublic(TrialStatusPublic):
 
     tick_hz: float
     fov_degrees: float
+    # First person: draw objects last seen on tiles now out of view, as remembered.
+    remember_seen: bool = False
     horizon: int | None
     time_limit_s: float | None
     questionnaire_items: list[QuestionnaireItemPublic]

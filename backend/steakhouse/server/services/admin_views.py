@@ -129,6 +129,7 @@ def trial_admin(trial: Trial, answers: dict[str, int | float | str]) -> TrialAdm
         planner_effective=trial.planner_effective,
         planner_params=dict(trial.planner_params),
         layout=trial.layout,
+        view=trial.view,
         seed=trial.seed,
         status=trial.status,
         started_at=trial.started_at,

@@ -144,13 +144,16 @@ def _create_trials(
     order: tuple[Condition, ...],
     planners: Collection[str],
 ) -> None:
-    plan: list[tuple[bool, str, str]] = []
+    measured = [(condition, config.view_of(condition)) for condition in order]
+    plan: list[tuple[bool, str, str, str]] = []
     if config.practice is not None:
-        plan.append((True, config.practice.planner, config.practice.layout))
+        # Practice in the view the participant meets first, unless the study fixes one.
+        view = config.practice.view or measured[0][1]
+        plan.append((True, config.practice.planner, config.practice.layout, view))
     # Blocked repetitions: a condition's trials come one after another, in the assigned order.
-    for condition in order:
-        plan.extend([(False, condition.planner, condition.layout)] * config.trials_per_condition)
-    for position, (practice, planner, layout) in enumerate(plan):
+    for condition, view in measured:
+        plan.extend([(False, condition.planner, condition.layout, view)] * config.trials_per_condition)
+    for position, (practice, planner, layout, view) in enumerate(plan):
         trial_store.create_trial(
             session,
             trial_id=f"t_{secrets.token_hex(8)}",
@@ -161,5 +164,6 @@ def _create_trials(
             planner_effective=resolve_planner(planner, planners).effective,
             planner_params=config.planner_params(planner),
             layout=layout,
+            view=view,
             seed=secrets.randbits(63),
         )
