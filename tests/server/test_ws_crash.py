@@ -43,14 +43,16 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
 ) -> None:
     token = secrets.token_urlsafe(16)
     policy = BotPolicy(seed=3, interrupt_rate=0.05)
-    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token) as first:
+    # One instance name for both lives: the restarted one knows the dead one's leases are its own.
+    same = ("--instance-id", "crash-test")
+    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same) as first:
         entry = enter_and_consent(first, "wstest", f"crash-{secrets.token_hex(4)}")
         trial = entry["trials"][0]["trial_id"]
         seen, _ = asyncio.run(_play(trial_ws(first, trial, entry["token"]), policy, until_tick=50))
         first.process.kill()  # SIGKILL: no shutdown hook runs
         first.process.wait(timeout=10)
 
-    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token) as second:
+    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same) as second:
         kept = admin_trial(second, trial)
         rows = stored_events(second, trial)
         # Recovered as paused; at most about a second of ticks lost; the kept rows are whole.

@@ -25,6 +25,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--data-dir", type=Path, default=None, help="data folder (default ./data)")
     parser.add_argument("--studies-dir", type=Path, default=None, help="study configs to load")
+    parser.add_argument(
+        "--instance-id",
+        default=None,
+        help="this instance's name when several share one PostgreSQL (default host:port); "
+        "unique per running instance, and kept across its restarts",
+    )
     parser.add_argument("--tick-hz", type=float, default=None, help="override every study's tick rate")
     parser.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     parser.set_defaults(func=run)
@@ -35,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from steakhouse.domain.layout import LayoutError
+    from steakhouse.server.instance import InstanceConflict, claim_sqlite
     from steakhouse.server.main import create_app
     from steakhouse.server.settings import Settings
     from steakhouse.server.state import prepare
@@ -48,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
         "data_dir": args.data_dir,
         "studies_dir": args.studies_dir,
         "tick_hz": args.tick_hz,
+        "instance_id": args.instance_id,
     }
     try:
         settings = Settings(**{k: v for k, v in overrides.items() if v is not None})
@@ -55,6 +63,11 @@ def run(args: argparse.Namespace) -> int:
         for err in exc.errors():
             print(f"steakhouse serve: {'.'.join(map(str, err['loc']))}: {err['msg']}", file=sys.stderr)
         return 2
+    try:
+        instance_lock = claim_sqlite(settings.resolved_database_url)  # held until the process ends
+    except InstanceConflict as exc:
+        print(f"steakhouse serve: {exc}", file=sys.stderr)
+        return 1
     try:
         state = prepare(settings)
     except (StudyError, LayoutError) as exc:
@@ -79,4 +92,6 @@ def run(args: argparse.Namespace) -> int:
         ws_ping_interval=5.0,
         ws_ping_timeout=5.0,
     )
+    if instance_lock is not None:
+        instance_lock.close()
     return 0

@@ -12,6 +12,7 @@ from steakhouse.server.game.manager import TrialManager
 from steakhouse.server.routes import admin, exports, health, pages, participants, studies, trials, ws
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
+from steakhouse.server.unavailable import install_database_unavailable
 
 
 def create_app(settings: Settings | None = None, *, state: AppState | None = None) -> FastAPI:
@@ -35,6 +36,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         summary="User studies of human-robot collaboration under a limited field of view",
         lifespan=lifespan,
     )
+    install_database_unavailable(app)
     for module in (health, studies, participants, trials, admin, exports, pages, ws):
         app.include_router(module.router)
     if settings.frontend_dir.is_dir():

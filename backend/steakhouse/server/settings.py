@@ -8,6 +8,7 @@ STEAKHOUSE_LAYOUTS_DIR    layouts (default: the repo's layouts/)
 STEAKHOUSE_FRONTEND_DIR   browser pages served at /static (default: the repo's frontend/)
 STEAKHOUSE_MIGRATIONS_DIR Alembic scripts (default: the repo's migrations/)
 STEAKHOUSE_TICK_HZ        overrides every study's tick rate (demos, bots, tests)
+STEAKHOUSE_INSTANCE_ID    this instance's name among several on one PostgreSQL (default host:port)
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ class Settings(BaseSettings):
     tick_hz: float | None = Field(default=None, gt=0, le=60)
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
+    instance_id: str | None = Field(default=None, min_length=1, max_length=128)
 
     @property
     def resolved_database_url(self) -> str:

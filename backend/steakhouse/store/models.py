@@ -149,6 +149,20 @@ class Event(Base):
     tick: Mapped[int] = mapped_column(Integer)
     payload: Mapped[dict[str, Any]] = mapped_column(JSONType)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    # The trial lease's epoch the row was written under (store/leases.py): who ticked it.
+    lease_epoch: Mapped[int | None] = mapped_column(Integer, nullable=True)
+
+
+class TrialLease(Base):
+    """Which server instance runs a live trial (store/leases.py). `epoch` grows with every
+    change of hands and fences every write of the trial's rows; `expires_at` is unix time."""
+
+    __tablename__ = "trial_leases"
+
+    trial_id: Mapped[str] = mapped_column(ForeignKey("trials.id", ondelete="CASCADE"), primary_key=True)
+    owner: Mapped[str | None] = mapped_column(String(128), nullable=True)
+    epoch: Mapped[int] = mapped_column(Integer, default=0)
+    expires_at: Mapped[float] = mapped_column(Float, default=0.0)
 
 
 class QuestionnaireAnswer(Base):

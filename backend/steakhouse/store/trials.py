@@ -142,14 +142,20 @@ def trials_with_status(session: Session, *, statuses: Iterable[str]) -> list[Tri
     return list(session.scalars(select(Trial).where(Trial.status.in_(list(statuses))).order_by(Trial.id)))
 
 
-def append_events(session: Session, *, trial_id: str, rows: Iterable[Mapping[str, Any]]) -> int:
+def append_events(
+    session: Session, *, trial_id: str, rows: Iterable[Mapping[str, Any]], lease_epoch: int | None = None
+) -> int:
     """Bulk-insert tick rows ({"tick": int, "payload": dict}); returns how many were written.
 
     (trial_id, tick) is unique: writing a tick twice raises IntegrityError, so a replayed
-    batch after a reconnect must start after the trial's `last_tick`.
+    batch after a reconnect must start after the trial's `last_tick`. `lease_epoch`: the trial
+    lease they were written under (store/leases.py).
     """
     now = utcnow()
-    values = [{"trial_id": trial_id, "tick": int(r["tick"]), "payload": r["payload"], "created_at": now} for r in rows]
+    values = [
+        {"trial_id": trial_id, "tick": int(r["tick"]), "payload": r["payload"], "created_at": now, "lease_epoch": lease_epoch}
+        for r in rows
+    ]
     if values:
         session.execute(insert(Event), values)
     return len(values)
@@ -172,9 +178,19 @@ def record_progress_bulk(session: Session, *, progress: Iterable[Mapping[str, An
 
 
 def append_events_bulk(session: Session, *, rows: Iterable[Mapping[str, Any]]) -> int:
-    """Tick rows of several trials in one insert: {"trial_id", "tick", "payload"} each."""
+    """Tick rows of several trials in one insert: {"trial_id", "tick", "payload"} each, and
+    optionally "lease_epoch"."""
     now = utcnow()
-    values = [{"trial_id": r["trial_id"], "tick": int(r["tick"]), "payload": r["payload"], "created_at": now} for r in rows]
+    values = [
+        {
+            "trial_id": r["trial_id"],
+            "tick": int(r["tick"]),
+            "payload": r["payload"],
+            "created_at": now,
+            "lease_epoch": r.get("lease_epoch"),
+        }
+        for r in rows
+    ]
     if values:
         session.execute(insert(Event), values)
     return len(values)

@@ -23,18 +23,20 @@ import time
 import zlib
 from collections.abc import Callable
 
+from steakhouse.server.game.connection import CLOSE_RETRY
 from steakhouse.server.game.live import LiveTrial
 from steakhouse.server.game.messages import error_message
 from steakhouse.server.game.planner_pool import PlannerPool
 from steakhouse.server.game.storage import TrialStorage, Write
 from steakhouse.server.game.transport import Watchers
 from steakhouse.store import trials as trial_store
+from steakhouse.store.leases import Lease, LeaseLost
 
 log = logging.getLogger(__name__)
 
 RUNNING, PAUSED, DONE, ABANDONED = trial_store.RUNNING, trial_store.PAUSED, trial_store.DONE, trial_store.ABANDONED
 FLUSH_INTERVAL_S = 0.5
-FINISH_ATTEMPTS = 5
+MAX_FLUSH_BACKOFF_S = 5.0
 
 
 def _phase(trial_id: str) -> float:
@@ -42,6 +44,28 @@ def _phase(trial_id: str) -> float:
     session, a benchmark) would otherwise tick at the same instants, and the last one of each
     burst would run late by the others' work."""
     return (zlib.crc32(trial_id.encode()) % 64) / 64.0
+
+
+class DatabaseHealth:
+    """Whether this instance's last contact with the database worked (for /healthz)."""
+
+    def __init__(self) -> None:
+        self.failing_since: float | None = None
+        self.last_error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.failing_since is None
+
+    def succeeded(self) -> None:
+        if self.failing_since is not None:
+            log.warning("database reachable again after %.1fs", time.monotonic() - self.failing_since)
+        self.failing_since, self.last_error = None, None
+
+    def failed(self, exc: BaseException) -> None:
+        if self.failing_since is None:
+            self.failing_since = time.monotonic()
+        self.last_error = f"{type(exc).__name__}: {exc}"[:300]
 
 
 class TrialLifecycle:
@@ -58,6 +82,7 @@ class TrialLifecycle:
         self.flush_interval = flush_interval
         self.on_gone = on_gone  # a trial left memory (ended, or could not be saved)
         self.live: dict[str, LiveTrial] = {}
+        self.health = DatabaseHealth()
         self.stopping = False
         self._write_lock = asyncio.Lock()
         self._flusher: asyncio.Task[None] | None = None
@@ -67,10 +92,12 @@ class TrialLifecycle:
 
     # -- running and pausing -------------------------------------------------------------------
     async def resume(self, live: LiveTrial) -> None:
+        """Run the trial again; raises (the trial stays paused) when the database fails."""
+        if not await self.persist(live, status=RUNNING):
+            return  # another instance runs it now
         now = time.monotonic()
         live.end_pause(now)
         live.status = RUNNING
-        await self.persist(live, status=RUNNING)
         if live.over:  # ended (time limit) while the participant was away
             await self.finish(live, DONE)
             return
@@ -92,8 +119,16 @@ class TrialLifecycle:
         if live.status != RUNNING or self.stopping:
             return
         self.pause(live, "disconnect")
-        await self.persist(live, status=PAUSED)
-        live.grace = asyncio.create_task(self._grace(live))
+        try:
+            if not await self.persist(live, status=PAUSED):
+                return
+        except Exception as exc:  # the database is down: paused in memory, stored with the next write
+            log.warning("trial %s: storing its pause failed: %s", live.trial_id, exc)
+        self.start_grace(live)
+
+    def start_grace(self, live: LiveTrial) -> None:
+        if live.grace is None or live.grace.done():
+            live.grace = asyncio.create_task(self._grace(live))
 
     def reconnected(self, live: LiveTrial) -> None:
         if live.grace is not None:
@@ -151,7 +186,9 @@ class TrialLifecycle:
             "memory_restored": live.runner.memory_restored,
             "planner_pool_restarts": self.pool.restarts,
         }
-        for attempt in range(FINISH_ATTEMPTS):
+        attempt = 0
+        while not self.stopping:  # the database may be down for a while: the end waits for it
+            attempt += 1
             async with self._write_lock:
                 write = live.take_write()
                 try:
@@ -163,14 +200,19 @@ class TrialLifecycle:
                         orders=live.runner.state.orders,
                         extra=extra,
                     )
+                    self.health.succeeded()
                     break
-                except Exception:
+                except LeaseLost:
+                    self.lost(live)
+                    return
+                except Exception as exc:
                     live.put_back(write)
-                    log.exception("trial %s: storing its end failed (attempt %d)", live.trial_id, attempt + 1)
-            await asyncio.sleep(0.5 * 2**attempt)
+                    self.health.failed(exc)
+                    log.warning("trial %s: storing its end failed (attempt %d): %s", live.trial_id, attempt, exc)
+            await asyncio.sleep(min(MAX_FLUSH_BACKOFF_S, 0.25 * 2**attempt))
         else:
-            # The database is gone: the unsaved last ticks are dropped, the participant is told,
-            # and the trial resumes from its last stored tick when they reconnect.
+            # Shutting down with the database gone: the unsaved last ticks are dropped, the
+            # participant is told, and the trial resumes from its last stored tick.
             if live.conn is not None:
                 live.conn.send(error_message("server_error", "the end of this trial could not be saved"))
                 live.conn.close(1011, "server error")
@@ -182,43 +224,81 @@ class TrialLifecycle:
         self.broadcast(live, lateness_ms=None)
         self.watchers.send(live.trial_id, message)
 
+    def lost(self, live: LiveTrial) -> None:
+        """Another instance took this trial over (this one was frozen or cut off past its lease):
+        stop it here without writing; its participant is sent to try again (to the new owner)."""
+        log.warning("trial %s: lease %d lost to another instance; dropped here", live.trial_id, live.lease.epoch)
+        live.generation += 1
+        if live.task is not None and not live.task.done() and live.task is not asyncio.current_task():
+            live.task.cancel()
+        if live.grace is not None and live.grace is not asyncio.current_task():
+            live.grace.cancel()
+        live.drop_decision()
+        if live.conn is not None:
+            live.conn.send(error_message("owned_elsewhere", "this trial moved to another server; reconnecting"))
+            live.conn.close(CLOSE_RETRY, "owned elsewhere")
+        self.forget(live)
+
     def forget(self, live: LiveTrial) -> None:
         if self.live.get(live.trial_id) is live:
             del self.live[live.trial_id]
         self.on_gone(live.trial_id)
 
     # -- writes --------------------------------------------------------------------------------
-    async def persist(self, live: LiveTrial, *, status: str | None) -> None:
-        """Write this trial's unsaved rows and resume point now (and its status, if given)."""
+    async def persist(self, live: LiveTrial, *, status: str | None) -> bool:
+        """Write this trial's unsaved rows and resume point now (and its status, if given).
+        False when its lease was lost (the trial is dropped here); raises on database errors."""
         async with self._write_lock:
             write = live.take_write(status)
             try:
-                await asyncio.to_thread(self.storage.write, [write])
-            except Exception:
+                lost = await asyncio.to_thread(self.storage.write, [write])
+            except Exception as exc:
                 live.put_back(write)
+                self.health.failed(exc)
                 raise
+            self.health.succeeded()
+        if lost:
+            self.lost(live)
+            return False
+        return True
 
     async def _flush_forever(self) -> None:
+        """Every interval; while the database fails, retries back off (up to 5 s) and the rows
+        wait in memory, in order, the trials ticking on."""
+        delay = self.flush_interval
         while True:
-            await asyncio.sleep(self.flush_interval)
+            await asyncio.sleep(delay)
             try:
                 await self.flush()
-            except Exception:
-                log.exception("flushing trial events failed; retrying")
+                delay = self.flush_interval
+            except Exception as exc:
+                delay = min(MAX_FLUSH_BACKOFF_S, delay * 2)
+                log.warning("flushing trial events failed (%s); retrying in %.1fs", exc, delay)
 
     async def flush(self) -> None:
+        """Every live trial's new rows and resume point, and every live trial's lease renewed."""
         async with self._write_lock:
-            taken: list[tuple[LiveTrial, Write]] = [
-                (live, live.take_write()) for live in self.live.values() if live.rows and live.status in (RUNNING, PAUSED)
-            ]
-            if not taken:
+            taken: list[tuple[LiveTrial, Write]] = []
+            idle: list[Lease] = []
+            for live in self.live.values():
+                if live.rows and live.status in (RUNNING, PAUSED):
+                    taken.append((live, live.take_write()))
+                else:
+                    idle.append(live.lease)
+            if not taken and not idle:
                 return
             try:
-                await asyncio.to_thread(self.storage.write, [w for _, w in taken])
-            except Exception:
+                lost = await asyncio.to_thread(self.storage.write, [w for _, w in taken], renew=idle)
+            except Exception as exc:
                 for live, write in taken:  # kept for the next try, in order
                     live.put_back(write)
+                self.health.failed(exc)
                 raise
+            self.health.succeeded()
+        for trial_id in lost:
+            live = self.live.get(trial_id)
+            if live is not None:
+                self.lost(live)
 
     async def stop_flusher(self) -> None:
         if self._flusher is not None:
@@ -243,4 +323,6 @@ class TrialLifecycle:
         for live in list(self.live.values()):
             if live.status == PAUSED:  # (one ending right now is written by its finish)
                 with contextlib.suppress(Exception):
-                    await self.persist(live, status=PAUSED)
+                    if await self.persist(live, status=PAUSED):
+                        # Free at once: the instance the participant reconnects to takes it.
+                        await asyncio.to_thread(self.storage.release, live.lease)

@@ -21,6 +21,7 @@ from steakhouse.server.game.storage import Write
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
 from steakhouse.server.game.trial_time import PauseLog, RunClock, now_iso
 from steakhouse.server.services.trial_params import TrialRuntime
+from steakhouse.store.leases import Lease
 from steakhouse.store.trials import FINISHED
 
 log = logging.getLogger(__name__)
@@ -48,6 +49,7 @@ class LiveTrial:
     runner: TrialRunner
     spec: PolicySpec
     status: str
+    lease: Lease  # this instance's hold on the trial; every write of its rows is fenced by it
     clock: RunClock = field(default_factory=RunClock)
     pauses: PauseLog = field(default_factory=PauseLog)
     conn: Connection | None = None
@@ -184,7 +186,7 @@ class LiveTrial:
         snap["pauses"] = list(self.pauses.ended)
         if self.pauses.current is not None:
             snap["paused"] = dict(self.pauses.current)
-        return Write(self.trial_id, rows, snap, self.runner.state.tick, status)
+        return Write(self.trial_id, rows, snap, self.runner.state.tick, self.lease, status)
 
     def put_back(self, write: Write) -> None:
         """A write that failed: its rows go back in front of any newer ones."""

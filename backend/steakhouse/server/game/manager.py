@@ -17,16 +17,19 @@ crash, trials left 'running' become 'paused' at startup and resume from their st
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import gc
 import logging
 import sys
 
+from sqlalchemy.exc import DBAPIError
 from starlette.websockets import WebSocket
 
 from steakhouse.server.game.connection import (
     CLOSE_CONFLICT,
     CLOSE_NOT_FOUND,
     CLOSE_REPLACED,
+    CLOSE_RETRY,
     CLOSE_UNAUTHORIZED,
     Connection,
 )
@@ -42,15 +45,18 @@ from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec, build_k
 from steakhouse.server.game.storage import TrialStorage, TrialUnavailable
 from steakhouse.server.game.transport import ClientMessage, Handler, Watchers, accepted, read_only, receive_loop, refuse
 from steakhouse.server.game.trial_runner import TrialRunner
-from steakhouse.server.game.trial_time import PauseLog, RunClock
+from steakhouse.server.game.trial_time import RunClock
+from steakhouse.server.instance import default_instance_id, is_sqlite
 from steakhouse.server.services.auth import token_matches
 from steakhouse.server.services.trial_params import TrialRuntime
 from steakhouse.server.state import AppState
 from steakhouse.store import trials as trial_store
+from steakhouse.store.leases import Lease, LeaseHeld
 
 log = logging.getLogger(__name__)
 
 REPLACED = "a newer connection took over this trial"
+SWEEP_INTERVAL_S = 1.0
 
 
 def tune_for_latency() -> None:
@@ -81,6 +87,10 @@ class TrialManager:
         self._trial_locks: dict[str, asyncio.Lock] = {}  # attach/detach of one trial, in turn
         self._dormant: dict[str, asyncio.Task[None]] = {}  # grace timers of trials not in memory
         self._warming: asyncio.Task[None] | None = None
+        self._sweeper: asyncio.Task[None] | None = None
+        self.instance_id = self.settings.instance_id or default_instance_id(self.settings.port)
+        # SQLite: `steakhouse serve` holds the file's instance lock, so this is the only one.
+        self.only_instance = is_sqlite(self.settings.resolved_database_url)
 
     @property
     def live(self) -> dict[str, LiveTrial]:
@@ -88,14 +98,34 @@ class TrialManager:
 
     # -- startup and shutdown ------------------------------------------------------------------
     async def start(self) -> None:
-        recovered = await asyncio.to_thread(self.storage.recover)
-        for trial_id, grace_s in recovered:
-            self._dormant[trial_id] = asyncio.create_task(self._dormant_grace(trial_id, grace_s))
-        if recovered:
-            log.info("%d unfinished trials paused, awaiting their participants", len(recovered))
+        log.info("instance %s", self.instance_id)
+        await asyncio.to_thread(self.storage.recover, self.instance_id, only_instance=self.only_instance)
+        found = await self._sweep()
+        if found:
+            log.info("%d unfinished trials paused, awaiting their participants", found)
         tune_for_latency()
         self._warming = asyncio.create_task(self._warm_up(), name="planner-warm-up")
         self.trials.start()
+        self._sweeper = asyncio.create_task(self._sweep_forever(), name="lease-sweeper")
+
+    async def _sweep(self) -> int:
+        """Start a grace timer for every unfinished trial that no instance runs (its instance
+        stopped, crashed or restarted): abandoned if nobody comes back for it in time."""
+        stale = await asyncio.to_thread(self.storage.sweep, self.instance_id)
+        new = [(t, g) for t, g in stale if t not in self.live and t not in self._dormant]
+        for trial_id, grace_s in new:
+            self._dormant[trial_id] = asyncio.create_task(self._dormant_grace(trial_id, grace_s))
+        return len(new)
+
+    async def _sweep_forever(self) -> None:
+        while True:
+            await asyncio.sleep(SWEEP_INTERVAL_S)
+            try:
+                await self._sweep()
+                self.trials.health.succeeded()
+            except Exception as exc:
+                self.trials.health.failed(exc)
+                log.warning("looking for trials without an instance failed: %s", exc)
 
     async def _warm_up(self) -> None:
         """Build every known study's kitchens and policies (here and in each planner worker),
@@ -121,6 +151,8 @@ class TrialManager:
         """Graceful shutdown: running trials pause (resumable after restart), rows are written."""
         for task in self._dormant.values():
             task.cancel()
+        if self._sweeper is not None:
+            self._sweeper.cancel()
         if self._warming is not None:
             self._warming.cancel()
         await self.trials.stop()
@@ -131,7 +163,7 @@ class TrialManager:
         await asyncio.sleep(grace_s)
         self._dormant.pop(trial_id, None)
         if trial_id not in self.live:
-            await asyncio.to_thread(self.storage.abandon_stored, trial_id)
+            await asyncio.to_thread(self.storage.abandon_stored, trial_id, self.instance_id, unseen_s=grace_s)
 
     def _gone(self, trial_id: str) -> None:
         self._trial_locks.pop(trial_id, None)
@@ -151,6 +183,10 @@ class TrialManager:
                     live = await self._attach(runtime, conn)
             except TrialUnavailable as exc:
                 await refuse(conn, exc.code, exc.message, exc.close_code)
+                return
+            except DBAPIError as exc:
+                log.warning("trial %s: socket refused, database unavailable: %s", trial_id, exc)
+                await refuse(conn, "database_unavailable", "the database is briefly unavailable; retrying", CLOSE_RETRY)
                 return
             try:
                 await receive_loop(websocket, conn, self._participant_input(conn, live))
@@ -195,7 +231,12 @@ class TrialManager:
             self.trials.reconnected(live)
             conn.send(live.frame())
             if live.status != RUNNING:
-                await self.trials.resume(live)
+                try:
+                    await self.trials.resume(live)
+                except BaseException:  # the database failed: paused, waiting for a socket
+                    live.conn = None
+                    self.trials.start_grace(live)
+                    raise
             return live
 
     async def _detach(self, live: LiveTrial, conn: Connection) -> None:
@@ -206,6 +247,24 @@ class TrialManager:
             await self.trials.disconnected(live)
 
     async def _load(self, runtime: TrialRuntime) -> LiveTrial:
+        """The trial in memory under this instance's lease (TrialUnavailable if another live
+        instance runs it: the client retries, and gets it once that one lets it go)."""
+        try:
+            lease, status = await asyncio.to_thread(self.storage.acquire, runtime.trial_id, self.instance_id)
+        except LeaseHeld as exc:
+            raise TrialUnavailable(
+                "owned_elsewhere", "another server runs this trial right now; retrying", CLOSE_RETRY
+            ) from exc
+        try:
+            return await self._build(runtime, lease, status)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                await asyncio.to_thread(self.storage.release, lease)
+            raise
+
+    async def _build(self, runtime: TrialRuntime, lease: Lease, status: str) -> LiveTrial:
+        if status in trial_store.FINISHED:
+            raise TrialUnavailable("trial_finished", "this trial is over", CLOSE_CONFLICT)
         spec = PolicySpec.of(
             layout=runtime.layout,
             layouts_dir=self.settings.layouts_dir,
@@ -225,19 +284,17 @@ class TrialManager:
                 CLOSE_CONFLICT,
             ) from None
         runner = TrialRunner(kitchen, seed=runtime.seed, max_ticks=runtime.horizon or kitchen.layout.horizon)
-        live = LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED)
-        if runtime.status != trial_store.PENDING:
+        live = LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED, lease=lease)
+        if status != trial_store.PENDING:
             try:
                 resumed = await asyncio.to_thread(self.storage.rebuild, runtime, runner)
             except ValueError as exc:
                 log.error("trial %s cannot be resumed: %s", runtime.trial_id, exc)
-                await asyncio.to_thread(self.storage.mark_interrupted, runtime.trial_id)
+                await asyncio.to_thread(self.storage.mark_interrupted, lease)
                 raise TrialUnavailable(
                     "trial_interrupted", "this trial cannot be resumed; its data is kept", CLOSE_CONFLICT
                 ) from None
             live.runner, live.clock, live.pauses = resumed.runner, RunClock(resumed.elapsed_s), resumed.pauses
-        else:
-            live.pauses = PauseLog()
         return live
 
     # -- admin live view -----------------------------------------------------------------------

@@ -8,10 +8,12 @@ crash recovery at startup. Every function is one short transaction.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -27,10 +29,12 @@ from steakhouse.server.services.trial_params import TrialRuntime, trial_runtime
 from steakhouse.server.settings import Settings
 from steakhouse.sim.episode import state_digest
 from steakhouse.sim.replay import replay
+from steakhouse.store import leases
 from steakhouse.store import studies as study_store
 from steakhouse.store import trials as trial_store
 from steakhouse.store.db import Database
-from steakhouse.store.models import Participant
+from steakhouse.store.leases import Lease
+from steakhouse.store.models import Participant, Trial
 from steakhouse.study.planners import resolve_planner
 
 log = logging.getLogger(__name__)
@@ -63,6 +67,7 @@ class Write:
     rows: list[dict[str, Any]]
     snapshot: dict[str, Any]
     last_tick: int
+    lease: Lease  # the writer's: the write is refused when it is no longer the trial's current one
     status: str | None = None  # a status change to record with them
 
 
@@ -156,39 +161,86 @@ class TrialStorage:
                     )
         return tuple(sorted(specs, key=lambda s: (s.layout, s.planner, s.params_json)))
 
-    def recover(self) -> list[tuple[str, float]]:
-        """Trials a crash left 'running' become 'paused'. Returns every paused trial with its
-        grace window (from now: the participant gets the whole window after a restart)."""
-        found: list[tuple[str, float]] = []
+    # -- leases (store/leases.py) ----------------------------------------------------------
+    def acquire(self, trial_id: str, owner: str) -> tuple[Lease, str]:
+        """Take the trial's lease (LeaseHeld when a live instance runs it); with its status as
+        stored now, under the lease."""
         with self.db.session() as session:
-            for trial in trial_store.trials_with_status(session, statuses=(trial_store.RUNNING, trial_store.PAUSED)):
-                if trial.status == trial_store.RUNNING:
-                    trial_store.update_trial_progress(session, trial_id=trial.id, status=trial_store.PAUSED)
-                runtime = trial_runtime(session, trial_id=trial.id)
-                found.append((trial.id, runtime.disconnect_grace_s if runtime else 0.0))
+            lease = leases.acquire(session, trial_id=trial_id, owner=owner, now=time.time())
+            status = session.scalar(select(Trial.status).where(Trial.id == trial_id))
+            session.commit()
+        return lease, str(status)
+
+    def release(self, lease: Lease) -> None:
+        with self.db.session() as session:
+            leases.release(session, lease)
+            session.commit()
+
+    def recover(self, owner: str, *, only_instance: bool) -> int:
+        """At startup: free the leases a previous life of this instance held (every lease, when
+        this is the only instance the database can have: SQLite). Returns how many."""
+        with self.db.session() as session:
+            freed = leases.release_owner(session, owner=None if only_instance else owner)
+            session.commit()
+        return freed
+
+    def sweep(self, owner: str) -> list[tuple[str, float]]:
+        """Unfinished trials no live instance runs, with their grace windows (from now: the
+        participant gets the whole window after a crash or restart). Those left 'running' with
+        a free lease (their instance stopped or restarted) become 'paused'; those whose owner
+        stopped renewing stay as they are (it may only have lost the database for a while)."""
+        found: list[tuple[str, float]] = []
+        now = time.time()
+        with self.db.session() as session:
+            stale = leases.stale_trials(session, statuses=(trial_store.RUNNING, trial_store.PAUSED), now=now)
+            for trial_id, stale_s in stale:
+                trial = trial_store.get_trial(session, trial_id=trial_id)
+                if trial is None:
+                    continue
+                if trial.status == trial_store.RUNNING and stale_s == float("inf"):
+                    try:
+                        with session.begin_nested():
+                            lease = leases.acquire(session, trial_id=trial_id, owner=owner, now=now)
+                            trial_store.update_trial_progress(session, trial_id=trial_id, status=trial_store.PAUSED)
+                            leases.release(session, lease)
+                    except leases.LeaseHeld:
+                        continue  # just taken by an instance its participant reached
+                runtime = trial_runtime(session, trial_id=trial_id)
+                found.append((trial_id, runtime.disconnect_grace_s if runtime else 0.0))
             session.commit()
         return found
 
-    def abandon_stored(self, trial_id: str) -> None:
-        """End a paused trial that is not in memory (nobody came back after a restart)."""
+    def abandon_stored(self, trial_id: str, owner: str, *, unseen_s: float) -> bool:
+        """End an unfinished trial that is not in memory here, if no instance has run it for
+        `unseen_s` (nobody came back within the grace window). True when it was ended."""
+        now = time.time()
         with self.db.session() as session:
             trial = trial_store.get_trial(session, trial_id=trial_id)
             if trial is None or trial.status not in (trial_store.RUNNING, trial_store.PAUSED):
-                return
+                return False
+            if leases.stale_for(session, trial_id=trial_id, now=now) < unseen_s:
+                return False  # run again meanwhile (or its instance only lost the database)
+            try:
+                lease = leases.acquire(session, trial_id=trial_id, owner=owner, now=now)
+            except leases.LeaseHeld:
+                return False
             metrics = trial_metrics(self._payloads(session, trial_id))
             metrics["pause_log"] = list((trial.last_state or {}).get("pauses", []))
             trial_store.finish_trial(session, trial_id=trial_id, status=trial_store.ABANDONED, metrics=metrics)
+            leases.release(session, lease)
             session.commit()
         log.info("trial %s abandoned: no reconnect within the grace window after restart", trial_id)
+        return True
 
     # -- resume --------------------------------------------------------------------------------
     def rebuild(self, runtime: TrialRuntime, fresh: TrialRunner) -> Resumed:
         """The trial at its last stored tick, with its running time and pauses (the one in
         progress ends when it resumes): from the resume point, checked by replaying the stored
         events; from the events alone when they disagree. Raises ValueError when neither works."""
-        with self.db.session() as session:
+        with self.db.session() as session:  # read under this instance's lease: final
             rows = self._payloads(session, runtime.trial_id)
-        snap = runtime.last_state
+            trial = trial_store.get_trial(session, trial_id=runtime.trial_id)
+            snap = trial.last_state if trial is not None else None
         if snap:
             runner = fresh
             runner.restore(snap)
@@ -207,22 +259,33 @@ class TrialStorage:
         )
         return Resumed(rebuilt, float(last.get("elapsed_s") or 0.0), pauses)
 
-    def mark_interrupted(self, trial_id: str) -> None:
+    def mark_interrupted(self, lease: Lease) -> None:
         with self.db.session() as session:
-            trial_store.update_trial_progress(session, trial_id=trial_id, status=trial_store.INTERRUPTED)
+            leases.fence(session, lease, now=time.time())
+            trial_store.update_trial_progress(session, trial_id=lease.trial_id, status=trial_store.INTERRUPTED)
+            leases.release(session, lease)
             session.commit()
 
-    # -- writing -------------------------------------------------------------------------------
-    def write(self, batch: Sequence[Write]) -> None:
-        """One transaction for every trial's new rows; per trial on a conflict (a tick already
+    # -- writing (each fenced by the trial's lease) ------------------------------------------
+    def write(self, batch: Sequence[Write], *, renew: Sequence[Lease] = ()) -> set[str]:
+        """One transaction for every trial's new rows, with their leases renewed (and `renew`'s,
+        trials with nothing to write); returns the trials whose lease was lost, whose rows are
+        not written (another instance runs them now). Per trial on a conflict (a tick already
         stored, e.g. a retried batch whose first commit did land). The periodic flush (no
         status changes) is a few bulk statements: per-trial ORM work here holds the GIL that
         the tick loop needs (measured 3.5 ms a trial a flush, half the server's CPU at N=50)."""
         try:
             with self.db.session() as session:
-                plain = [item for item in batch if item.status is None]
+                lost = leases.renew(session, [item.lease for item in batch] + list(renew), now=time.time())
+                held = [item for item in batch if item.trial_id not in lost]
+                plain = [item for item in held if item.status is None]
                 trial_store.append_events_bulk(
-                    session, rows=[{"trial_id": item.trial_id, **row} for item in plain for row in item.rows]
+                    session,
+                    rows=[
+                        {"trial_id": item.trial_id, "lease_epoch": item.lease.epoch, **row}
+                        for item in plain
+                        for row in item.rows
+                    ],
                 )
                 trial_store.record_progress_bulk(
                     session,
@@ -231,21 +294,27 @@ class TrialStorage:
                         for item in plain
                     ],
                 )
-                for item in batch:
+                for item in held:
                     if item.status is not None:
                         self._write_one(session, item, item.rows)
                 session.commit()
+            return lost
         except IntegrityError:
+            lost = set()
             for item in batch:
                 with self.db.session() as session:
+                    if leases.renew(session, [item.lease], now=time.time()):
+                        lost.add(item.trial_id)
+                        continue
                     stored = trial_store.get_trial(session, trial_id=item.trial_id)
                     done = stored.last_tick if stored and stored.last_tick is not None else 0
                     self._write_one(session, item, [r for r in item.rows if int(r["tick"]) >= done])
                     session.commit()
+            return lost
 
     @staticmethod
     def _write_one(session: Session, item: Write, rows: list[dict[str, Any]]) -> None:
-        trial_store.append_events(session, trial_id=item.trial_id, rows=rows)
+        trial_store.append_events(session, trial_id=item.trial_id, rows=rows, lease_epoch=item.lease.epoch)
         trial_store.update_trial_progress(
             session, trial_id=item.trial_id, status=item.status, last_tick=item.last_tick, last_state=item.snapshot
         )
@@ -253,15 +322,18 @@ class TrialStorage:
     def finish(
         self, item: Write, *, participant_id: str, status: str, orders: int, extra: dict[str, Any]
     ) -> dict[str, Any]:
-        """Write the last rows, compute the metrics from every stored row, end the trial; returns
-        the participant's `trial_end` (with their next step, now that this trial is over)."""
+        """Write the last rows, compute the metrics from every stored row, end the trial and
+        free its lease; returns the participant's `trial_end` (with their next step, now that
+        this trial is over). LeaseLost when another instance runs it now (nothing written)."""
         with self.db.session() as session:
-            trial_store.append_events(session, trial_id=item.trial_id, rows=item.rows)
+            leases.fence(session, item.lease, now=time.time())
+            trial_store.append_events(session, trial_id=item.trial_id, rows=item.rows, lease_epoch=item.lease.epoch)
             trial_store.update_trial_progress(
                 session, trial_id=item.trial_id, last_tick=item.last_tick, last_state=item.snapshot
             )
             metrics = {**trial_metrics(self._payloads(session, item.trial_id)), **extra}
             trial_store.finish_trial(session, trial_id=item.trial_id, status=status, metrics=metrics)
+            leases.release(session, item.lease)
             session.commit()
             participant = session.get(Participant, participant_id)
             assert participant is not None

@@ -1,10 +1,26 @@
+"""GET /healthz: for a load balancer's checks and for people.
+
+`{"status": "ok"}` while the database answers; `{"status": "degraded", "database": "unreachable"}`
+(still 200) while this instance cannot reach it: its running trials go on ticking from memory
+and their rows wait to be written, so the proxy should keep its sockets here; new entries get a
+503 meanwhile. `instance` names the instance (several can share one PostgreSQL).
+"""
+
 from __future__ import annotations
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 
 router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz")
-def healthz() -> dict[str, str]:
-    return {"status": "ok"}
+def healthz(request: Request) -> dict[str, str | int]:
+    trials = getattr(request.app.state, "trials", None)
+    if trials is None:
+        return {"status": "ok"}
+    health = trials.trials.health
+    body: dict[str, str | int] = {"status": "ok" if health.ok else "degraded", "instance": trials.instance_id}
+    body["live_trials"] = len(trials.live)
+    if not health.ok:
+        body["database"] = "unreachable"
+    return body
