@@ -16,7 +16,7 @@ from pathlib import Path
 import steakhouse
 
 PACKAGE = Path(steakhouse.__file__).parent
-ENGINE = ("domain", "perception", "agents", "sim")
+ENGINE = ("domain", "perception", "agents", "sim", "envs")
 # The clock and the stdlib RNG are banned outright: time comes from the caller, randomness from
 # domain/seeding.py. Web and database packages, and the layers above the engine, likewise.
 FORBIDDEN = {
