@@ -2,7 +2,7 @@
 the lease epoch each event row was written under.
 
 Revision ID: 0003_leases
-Revises: 0001
+Revises: 0002_trial_view
 Create Date: 2026-12-15 20:00:00
 """
 
@@ -14,7 +14,7 @@ import sqlalchemy as sa
 from alembic import op
 
 revision: str = "0003_leases"
-down_revision: str | None = "0001"
+down_revision: str | None = "0002_trial_view"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
