@@ -5,7 +5,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: serve simulate test lint bench clean
+.PHONY: serve simulate test lint format format-check bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -25,6 +25,14 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check backend tests bench
+
+# Rewrites the code in ruff's format (line length 120, pyproject.toml). Not part of `make test`
+# until the whole tree has been formatted once; `make format-check` says what it would change.
+format: $(STAMP)
+	$(BIN)/ruff format backend tests bench
+
+format-check: $(STAMP)
+	$(BIN)/ruff format --check backend tests bench
 
 bench: $(STAMP)
 	$(BIN)/python bench/engine.py

@@ -1,9 +1,10 @@
 """Browser tests: a real `steakhouse serve` and real headless Chromium (Playwright, sync API).
 
 `e2e_server` runs a short study `e2e` (practice + one fov_aware trial, one questionnaire) and a
-long one-trial study `e2enet` at 25 Hz on a fresh SQLite database, once per test module. `browser` is one Chromium per session
-(/usr/bin/chromium; `playwright install` is not used). Without Chromium the tests skip, unless
-STEAKHOUSE_REQUIRE_BROWSER=1 (CI), where they fail. Screenshots go to test-artifacts/e2e/.
+long one-trial study `e2enet` at 25 Hz on a fresh SQLite database, once per test module.
+`browser` is one Chromium per session (/usr/bin/chromium; `playwright install` is not used).
+Without Chromium the tests skip, unless STEAKHOUSE_REQUIRE_BROWSER=1 (CI), where they fail.
+Screenshots go to test-artifacts/e2e/.
 """
 
 from __future__ import annotations

@@ -45,12 +45,15 @@ class PlayLog:
     trial_id: str | None = None
 
 
-def wait_for_game(page: Page, *, min_tick: int = 0, after_trial: str | None = None, timeout_ms: int = 60_000) -> dict[str, Any]:
+def wait_for_game(
+    page: Page, *, min_tick: int = 0, after_trial: str | None = None, timeout_ms: int = 60_000
+) -> dict[str, Any]:
     """The last frame once the game shows tick >= min_tick (of a trial other than `after_trial`:
     the page keeps the previous trial's state until the next game starts)."""
     not_that = f" && s.trialId !== {json.dumps(after_trial)}" if after_trial else ""
     page.wait_for_function(
-        f"() => {{ const s = window.__steakhouse; return s && s.lastFrame && s.lastFrame.tick >= {min_tick}{not_that}; }}",
+        "() => { const s = window.__steakhouse; "
+        f"return s && s.lastFrame && s.lastFrame.tick >= {min_tick}{not_that}; }}",
         timeout=timeout_ms,
     )
     return page.evaluate(FRAME_JS)
@@ -119,7 +122,9 @@ def _pixel(img: Image.Image, x: float, y: float) -> tuple[int, int, int]:
     return (r, g, b)
 
 
-def tile_pixels(img: Image.Image, frame: dict[str, Any], tile: float, scale: float) -> dict[tuple[int, int], tuple[int, int, int]]:
+def tile_pixels(
+    img: Image.Image, frame: dict[str, Any], tile: float, scale: float
+) -> dict[tuple[int, int], tuple[int, int, int]]:
     """The colour at the centre of every tile of the kitchen."""
     return {
         (x, y): _pixel(img, (x + 0.5) * tile * scale, (y + 0.5) * tile * scale)

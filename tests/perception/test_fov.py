@@ -160,7 +160,10 @@ def test_occlusion_hides_what_is_behind_a_counter() -> None:
 def test_occlusion_never_adds_tiles_in_a_real_layout() -> None:
     lay = parse_layout(
         {
-            "grid": "\nXXXDXWXPXXXXXXX\nXX           MX\nXX 2         OX\nXX        1  XX\nXX   XBXXX   XX\nXX   XXXSX   XX\nXX           XX\nXXXXXXXXXXXXXXX\n"
+            "grid": (
+                "\nXXXDXWXPXXXXXXX\nXX           MX\nXX 2         OX\nXX        1  XX"
+                "\nXX   XBXXX   XX\nXX   XXXSX   XX\nXX           XX\nXXXXXXXXXXXXXXX\n"
+            )
         }
     )
     plain, occluded = fov_table(lay, FovConfig()), fov_table(lay, FovConfig(occlusion=True))

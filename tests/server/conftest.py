@@ -78,7 +78,9 @@ def backend(request: pytest.FixtureRequest) -> str:
 
 
 @pytest.fixture(scope="module")
-def module_db_url(request: pytest.FixtureRequest, backend: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+def module_db_url(
+    request: pytest.FixtureRequest, backend: str, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[str]:
     pg = request.getfixturevalue("pg_url") if backend == "postgres" else None
     with fresh_database(backend, tmp_path_factory.mktemp("db"), pg) as url:
         yield url

@@ -57,6 +57,10 @@ def run(args: argparse.Namespace) -> int:
             f"paired ({metric}, {test['n_pairs']} pairs): fov_aware {test['mean_fov_aware']:.2f} vs baseline "
             f"{test['mean_baseline']:.2f}, mean diff {test['mean_difference']:+.2f}; fov_aware better in "
             f"{test['fov_aware_better']}, baseline in {test['baseline_better']}, ties {test['ties']}"
-            + (f"; Wilcoxon p = {test['wilcoxon_p']:.2g}, paired t p = {test['t_p']:.2g}" if "wilcoxon_p" in test else "")
+            + (
+                f"; Wilcoxon p = {test['wilcoxon_p']:.2g}, paired t p = {test['t_p']:.2g}"
+                if "wilcoxon_p" in test
+                else ""
+            )
         )
     return _emit("\n".join(lines))

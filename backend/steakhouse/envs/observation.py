@@ -88,9 +88,9 @@ class ObservationEncoder:
         for plane, ch in enumerate(STATIC_TILES):
             for x, y in layout.positions(ch):
                 self._static[plane, y, x] = 1.0
+        totals = (layout.cook_time, layout.chop_time, layout.wash_time)
         self._stations = [
-            (plane, layout.positions(ch), total)
-            for (ch, plane), total in zip(_STATIONS, (layout.cook_time, layout.chop_time, layout.wash_time), strict=True)
+            (plane, layout.positions(ch), total) for (ch, plane), total in zip(_STATIONS, totals, strict=True)
         ]
 
     def encode(self, state: WorldState, agent: int) -> dict[str, np.ndarray]:

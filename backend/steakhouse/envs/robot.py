@@ -69,7 +69,12 @@ class RobotEnv(gym.Env[Obs, int]):
     metadata = {"render_modes": []}  # noqa: RUF012 (as Gymnasium declares it)
 
     def __init__(
-        self, layout: str | Layout = "island_1", *, perfect_human: bool = False, render_mode: None = None, **options: Any
+        self,
+        layout: str | Layout = "island_1",
+        *,
+        perfect_human: bool = False,
+        render_mode: None = None,
+        **options: Any,
     ) -> None:
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported (none is)")

@@ -29,8 +29,9 @@ _CONVENTIONS = """\
   (`2025-01-31T12:00:00.123456Z`); JSON columns hold compact JSON.
 - Spreadsheet safety: a text cell that starts with {starts} (also behind leading
   spaces, a byte-order mark or zero-width characters, or as a fullwidth or small form such as
-  `＝`, or a minus sign `−`) is written with a leading apostrophe (`'`), so Excel, LibreOffice and Google Sheets show it as text instead of running
-  it as a formula. Numeric columns are never altered (negative numbers keep their sign). To
+  `＝`, or a minus sign `−`) is written with a leading apostrophe (`'`), so Excel, LibreOffice
+  and Google Sheets show it as text instead of running it as a formula. Numeric columns are
+  never altered (negative numbers keep their sign). To
   recover such a text value exactly, drop one leading apostrophe.
 - Trial metrics in trials.csv are recomputable from events.csv alone with
   `steakhouse.server.game.metrics.trial_metrics` (the function the game loop uses).

@@ -153,7 +153,13 @@ def append_events(
     """
     now = utcnow()
     values = [
-        {"trial_id": trial_id, "tick": int(r["tick"]), "payload": r["payload"], "created_at": now, "lease_epoch": lease_epoch}
+        {
+            "trial_id": trial_id,
+            "tick": int(r["tick"]),
+            "payload": r["payload"],
+            "created_at": now,
+            "lease_epoch": lease_epoch,
+        }
         for r in rows
     ]
     if values:
@@ -171,7 +177,10 @@ def record_progress_bulk(session: Session, *, progress: Iterable[Mapping[str, An
     now = utcnow()
     session.execute(
         update(Trial),
-        [{"id": p["trial_id"], "last_tick": p["last_tick"], "last_state": p["last_state"], "updated_at": now} for p in items],
+        [
+            {"id": p["trial_id"], "last_tick": p["last_tick"], "last_state": p["last_state"], "updated_at": now}
+            for p in items
+        ],
     )
     owners = select(Trial.participant_id).where(Trial.id.in_([p["trial_id"] for p in items]))
     session.execute(update(Participant).where(Participant.id.in_(owners)).values(last_active_at=now))

@@ -138,7 +138,8 @@ class TrialLifecycle:
     async def _grace(self, live: LiveTrial) -> None:
         await asyncio.sleep(live.runtime.disconnect_grace_s)
         if live.status == PAUSED and live.conn is None:
-            log.info("trial %s abandoned after %.0fs without the participant", live.trial_id, live.runtime.disconnect_grace_s)
+            grace = live.runtime.disconnect_grace_s
+            log.info("trial %s abandoned after %.0fs without the participant", live.trial_id, grace)
             await self.finish(live, ABANDONED)
 
     # -- the tick loop -------------------------------------------------------------------------

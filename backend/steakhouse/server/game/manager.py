@@ -137,7 +137,9 @@ class TrialManager:
         self.pool.start()
         await self.pool.ready()
         for spec, problem in self.pool.problems().items():
-            log.error("planner %r on %s cannot start; its trials will be refused: %s", spec.planner, spec.layout, problem)
+            log.error(
+                "planner %r on %s cannot start; its trials will be refused: %s", spec.planner, spec.layout, problem
+            )
 
     async def _pool_ready(self) -> None:
         if self._warming is not None:

@@ -347,7 +347,8 @@ class PlannerPool:
     def _died(self, worker: _Worker) -> None:
         if not worker.alive or self._closed:
             return
-        log.error("planner worker %s died (exit code %s); starting another", worker.process.pid, worker.process.exitcode)
+        process = worker.process
+        log.error("planner worker %s died (exit code %s); starting another", process.pid, process.exitcode)
         self._retire(worker, PlannerError("the planner worker died"))
         with contextlib.suppress(OSError):
             worker.conn.close()
