@@ -10,6 +10,7 @@ import { fromWorld } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { subtaskLabel } from "../ui/labels.js";
 import { adminApi } from "./auth.js";
+import { ParticipantEyes } from "./eyes.js";
 import { LatencyStats, Overlays, timingsText } from "./overlays.js";
 
 const SPEEDS = [0.25, 0.5, 1, 2, 4, 8];
@@ -34,6 +35,8 @@ export async function showReplay(app, trialId) {
   const start = trial.start;
   const steps = [{ state: start.state, kb: start.kb, truth: start.truth, row: null }, ...rows.map((row) => ({ state: row.state, kb: row.kb ?? null, truth: row.truth, row }))];
   const last = steps.length - 1;
+  // The FOV of each step, for the participant's eyes (step 0: the start's, from the server).
+  const eyeSteps = steps.map((step) => ({ state: step.state, fov: step.row?.fov ?? start.fov ?? [] }));
 
   // Latency percentiles up to each step, so scrubbing shows what was known at that point.
   const stats = [];
@@ -67,6 +70,7 @@ export async function showReplay(app, trialId) {
       return out;
     }),
   );
+  const eyes = new ParticipantEyes({ topDown: wrap, fovDegrees: trial.fov_degrees, rememberSeen: trial.remember_seen, onToggle: () => show(index, false) });
   const picks = rows.filter((r) => r.subtask_picked).length;
   const interrupts = rows.filter((r) => r.interrupt).length;
 
@@ -87,7 +91,8 @@ export async function showReplay(app, trialId) {
           wrap,
           h("div", { class: "timeline" }, scrubber, markers),
           h("p", { class: "legend-inline" }, `▲ subtask chosen (${picks}) · ◆ interrupt (${interrupts}). Keys: Space play/pause, ← → step.`),
-          h("div", { class: "replay-controls" }, play, back, fwd, h("label", {}, "Speed ", speed), tickText),
+          eyes.wrap,
+          h("div", { class: "replay-controls" }, play, back, fwd, h("label", {}, "Speed ", speed), eyes.toggle, tickText),
         ),
         overlays.element,
       ),
@@ -100,10 +105,13 @@ export async function showReplay(app, trialId) {
   let timer = 0;
 
   function show(i, animate) {
+    const stepped = i === index + 1;
     index = Math.max(0, Math.min(last, i));
     scrubber.value = String(index);
     const { state, kb, truth, row } = steps[index];
-    view.show(fromWorld(layout, state, row?.fov ?? null), animate ? Math.min(250, 900 / (BASE_HZ * Number(speed.value))) : 0);
+    const ms = animate ? Math.min(250, 900 / (BASE_HZ * Number(speed.value))) : 0;
+    view.show(fromWorld(layout, state, row?.fov ?? null), ms);
+    eyes.show(layout, eyeSteps, index, ms, { stepped });
     tickText.textContent = `step ${index} of ${last}${row ? ` (tick ${row.tick})` : " (start)"}`;
     const s = stats[index];
     overlays.update({
@@ -123,7 +131,7 @@ export async function showReplay(app, trialId) {
       actual: row?.subtask ?? null,
       latency: row ? { now: row.deadline_miss ? null : row.planner_ms, fallback: row.fallback, ...s } : null,
     });
-    window.__steakhouse = { replay: { index, last, tick: row?.tick ?? null, playing } };
+    window.__steakhouse = { replay: { index, last, tick: row?.tick ?? null, playing, eyes: eyes.on } };
   }
 
   function setPlaying(on) {
@@ -184,6 +192,7 @@ export async function showReplay(app, trialId) {
       setPlaying(false);
       document.removeEventListener("keydown", onKey);
       view.destroy();
+      eyes.destroy();
     },
   };
 }

@@ -3,10 +3,11 @@
 // and the server resumes the same trial; inputs are never queued across a reconnect.
 
 import { ReconnectingSocket, SocketState, wsUrl } from "../net/socket.js";
-import { drawObject, KitchenView } from "../render/kitchen.js";
+import { drawObject } from "../render/kitchen.js";
 import { fromFrame } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { objectLabel, subtaskLabel } from "../ui/labels.js";
+import { viewFactory } from "./views.js";
 
 // Keys by physical position (event.code), so WASD/E work on AZERTY and other layouts too.
 const MOVE_CODES = { KeyW: "up", KeyA: "left", KeyS: "down", KeyD: "right" };
@@ -16,15 +17,17 @@ const END_PAUSE_MS = 1200;
 /** Play one trial to its end; resolves when the participant should move on. */
 export async function playTrial(ctx, progress, trial) {
   const detail = await ctx.session.trial(trial.trial_id);
+  const makeView = await viewFactory(detail); // top-down or first person, by the trial's view
   return new Promise((resolve) => {
-    const game = new Game(ctx, progress, detail, resolve);
+    const game = new Game(ctx, progress, detail, resolve, makeView);
     game.start();
   });
 }
 
 class Game {
-  constructor(ctx, progress, detail, done) {
+  constructor(ctx, progress, detail, done, makeView) {
     this.ctx = ctx;
+    this.makeView = makeView;
     this.progress = progress;
     this.detail = detail;
     this.done = done;
@@ -46,7 +49,7 @@ class Game {
 
   start() {
     this.buildDom();
-    this.view = new KitchenView(this.canvas, { container: this.canvasWrap });
+    this.view = this.makeView(this.canvas, this.canvasWrap, { onMessage: (text) => this.showMessage(text) });
     const measured = this.progress.trials.filter((t) => !t.practice);
     const number = measured.findIndex((t) => t.trial_id === this.detail.trial_id) + 1;
     this.title.textContent = this.detail.practice ? "Practice round" : `Round ${number} of ${measured.length}`;

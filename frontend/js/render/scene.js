@@ -112,3 +112,15 @@ export function fromWorld(layout, state, fovTiles = null) {
     agents: [agentOf("human", human), agentOf("robot", robot)],
   };
 }
+
+/**
+ * What the participant's frame held, from a full scene with its `fov` (fromWorld with the tick's
+ * FOV tiles): only the FOV's tiles, the robot only when it stands on one. The replay's
+ * "participant's eyes" draws this, the same mask the server applies to a live frame.
+ */
+export function maskToFov(scene) {
+  const fov = scene.fov ?? new Set();
+  const cells = new Map([...scene.cells].filter(([k]) => fov.has(k)));
+  const agents = scene.agents.filter((a) => a && (a.role === "human" || fov.has(key(a.pos[0], a.pos[1]))));
+  return { ...scene, cells, visible: new Set(fov), fov: null, agents };
+}

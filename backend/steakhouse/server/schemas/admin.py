@@ -88,10 +88,15 @@ class TrialStart(BaseModel):
     truth: dict[str, str] = Field(description="the world's status of each KB variable at the start")
     kb: dict[str, str] = Field(description="the human's KB at the start (perception/knowledge.py)")
     timings: StationTimings
+    fov: list[tuple[int, int]] = Field(
+        default_factory=list, description="tiles [x, y] in the human's FOV at the start"
+    )
 
 
 class TrialDetail(TrialAdmin):
     start: TrialStart
+    fov_degrees: float = Field(description="the study's FOV: the participant's cone and camera")
+    remember_seen: bool = Field(description="first person: last-seen tiles drawn, dimmed")
 
 
 class ParticipantAdmin(BaseModel):

@@ -8,6 +8,7 @@ from sqlalchemy.orm import Session
 
 from steakhouse.domain.layout import Layout
 from steakhouse.domain.state import WorldState, initial_state
+from steakhouse.perception.fov import FovConfig, fov_table
 from steakhouse.perception.knowledge import world_dict
 from steakhouse.server.schemas.admin import (
     CounterbalanceFill,
@@ -144,9 +145,14 @@ def trial_detail(trial: Trial, answers: dict[str, int | float | str], layout: La
     """The trial with its start as the engine builds it: the dashboard's step 0 and timings."""
     start = initial_state(layout)
     truth = world_dict(layout, start)
+    config = config_of(trial.participant.study_version)
+    fov = fov_table(layout, FovConfig(degrees=config.fov_degrees)).tiles(start.human.pos, start.human.facing)
     return TrialDetail(
         **trial_admin(trial, answers).model_dump(),
+        fov_degrees=config.fov_degrees,
+        remember_seen=config.remember_seen,
         start=TrialStart(
+            fov=sorted(fov, key=lambda p: (p[1], p[0])),
             state=start.to_dict(),
             truth=truth,
             kb=truth,  # the KB starts equal to the world (perception/knowledge.py, KnowledgeModel.initial)
