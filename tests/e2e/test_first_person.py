@@ -92,7 +92,8 @@ FPS_JS = """async (ms) => {
     requestAnimationFrame(step);
   });
   const s = (performance.now() - t0) / 1000;
-  return { raf_fps: n / s, tick: window.__steakhouse.lastFrame.tick, rendered_fps: (v.frames - f0) / s, ticks: window.__steakhouse.lastFrame.tick - tick0, seconds: s };
+  const tick = window.__steakhouse.lastFrame.tick;
+  return { raf_fps: n / s, rendered_fps: (v.frames - f0) / s, tick, ticks: tick - tick0, seconds: s };
 }"""
 
 
