@@ -3,8 +3,8 @@
 One observation is a dict of three float32 arrays, all in [0, 1]:
 
 `grid`, shape (PLANES, height, width), one plane per feature (PLANE_NAMES gives the order):
-  0-7   the kitchen itself: counter, onion / meat / plate dispenser, sink, board, grill,
-        serving counter (static: the human knows its kitchen even where it does not look);
+  0-7   the kitchen itself: counter, chopping board, plate / meat / onion dispenser, grill,
+        serving counter, sink (static: the human knows its kitchen even where it does not look);
   8     the human's field of view (1 on the tiles the human sees now);
   9     this agent's position; 10 the partner's position;
   11-16 objects on counters: meat, onion, dirty plate, clean plate, steak on a plate, dish;
@@ -31,26 +31,11 @@ from steakhouse.domain.layout import Layout
 from steakhouse.domain.state import FACING_INDEX, ROBOT, WorldState
 from steakhouse.perception.fov import FovTable
 
-STATIC_TILES: Final = (
-    tiles.COUNTER,
-    tiles.ONION_DISPENSER,
-    tiles.MEAT_DISPENSER,
-    tiles.PLATE_DISPENSER,
-    tiles.SINK,
-    tiles.BOARD,
-    tiles.GRILL,
-    tiles.SERVING,
-)
+STATIC_TILES: Final = (tiles.COUNTER, *sorted(tiles.STATIONS))  # B D M O P S W: a fixed order
 HELD: Final = (tiles.MEAT, tiles.ONION, tiles.DIRTY_PLATE, tiles.CLEAN_PLATE, tiles.STEAK_PLATE, tiles.DISH)
 PLANE_NAMES: Final = (
     "counter",
-    "onion_dispenser",
-    "meat_dispenser",
-    "plate_dispenser",
-    "sink",
-    "board",
-    "grill",
-    "serving",
+    *(tiles.STATION_NAMES[ch].replace(" ", "_") for ch in STATIC_TILES[1:]),
     "human_view",
     "self",
     "partner",

@@ -16,11 +16,11 @@ from steakhouse.domain.state import ACTIONS, ROBOT
 from steakhouse.envs.game import Episode, Options, parse_action
 from steakhouse.envs.observation import ObservationEncoder, observation_space
 
-Obs = dict[str, np.ndarray]
+Obs = dict[str, Any]  # the arrays of observation.py ("grid", "agents", "progress"), as spaces.Dict types it
 _SEEDS = 2**32  # episode seeds drawn after the first reset(seed=...) lie in [0, 2**32)
 
 
-class RobotEnv(gym.Env[Obs, int]):
+class RobotEnv(gym.Env[Obs, np.int64]):
     """## Description
 
     The Steakhouse kitchen of the FOV-aware planning study seen from the robot. The agent is
