@@ -5,7 +5,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: serve simulate test lint format format-check bench clean
+.PHONY: serve simulate test lint format format-check bench clean cluster
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -15,6 +15,10 @@ $(STAMP): pyproject.toml
 
 serve: $(STAMP)
 	$(BIN)/steakhouse serve $(ARGS)
+
+# Three instances + HAProxy on loopback against the local PostgreSQL (README "Several instances").
+cluster: $(STAMP)
+	$(BIN)/steakhouse cluster --instances 3 $(ARGS)
 
 simulate: $(STAMP)
 	$(BIN)/steakhouse simulate --layout all --planner fov_aware --runs 3 $(ARGS)

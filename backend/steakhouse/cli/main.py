@@ -14,6 +14,7 @@ import sys
 # Sub-command modules, in the order `steakhouse --help` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
     "steakhouse.cli.serve",
+    "steakhouse.cli.cluster",
     "steakhouse.cli.simulate",
     "steakhouse.cli.experiment",
     "steakhouse.cli.layout",

@@ -6,6 +6,9 @@ from pathlib import Path
 
 from alembic import command
 from alembic.config import Config
+from sqlalchemy import create_engine, text
+from sqlalchemy.engine import make_url
+from sqlalchemy.pool import NullPool
 
 DEFAULT_MIGRATIONS_DIR = Path(__file__).resolve().parents[3] / "migrations"
 
@@ -21,8 +24,24 @@ def alembic_config(url: str, migrations_dir: Path | None = None) -> Config:
     return config
 
 
+# Instances that start together on one PostgreSQL (a cluster) migrate one after another.
+_MIGRATION_LOCK = 0x5354454B  # an arbitrary constant key for pg_advisory_lock
+
+
 def upgrade(url: str, *, migrations_dir: Path | None = None, revision: str = "head") -> None:
-    command.upgrade(alembic_config(url, migrations_dir), revision)
+    if make_url(url).get_backend_name() != "postgresql":
+        command.upgrade(alembic_config(url, migrations_dir), revision)
+        return
+    engine = create_engine(url, poolclass=NullPool)
+    try:
+        with engine.connect() as conn:
+            conn.execute(text("SELECT pg_advisory_lock(:key)"), {"key": _MIGRATION_LOCK})
+            try:
+                command.upgrade(alembic_config(url, migrations_dir), revision)
+            finally:
+                conn.execute(text("SELECT pg_advisory_unlock(:key)"), {"key": _MIGRATION_LOCK})
+    finally:
+        engine.dispose()
 
 
 def downgrade(url: str, *, migrations_dir: Path | None = None, revision: str = "base") -> None:

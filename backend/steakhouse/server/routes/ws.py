@@ -3,6 +3,9 @@
     WS /ws/trials/{trial_id}?token=TOKEN         the participant's masked frames, their input
     WS /ws/admin/trials/{trial_id}?token=ADMIN   the full state of a trial, every tick
 
+Close codes (4503 = try again shortly: the trial is run by another instance for now) are in
+docs/websocket.md.
+
 Both are thin: the TrialManager on app.state.trials does the work. The token travels in the
 query string (browsers cannot set headers on a websocket), so uvicorn's connection log lines
 have it redacted.
