@@ -41,7 +41,8 @@ class Played:
 async def enter(http: httpx.AsyncClient, study: str, pid: str) -> tuple[str, str]:
     for attempt in range(20):  # an instance may be mid-restart: the proxy mostly hides it
         try:
-            response = await http.post(f"/api/studies/{study}/participants", json={"external_ids": {"PROLIFIC_PID": pid}})
+            ids = {"external_ids": {"PROLIFIC_PID": pid}}
+            response = await http.post(f"/api/studies/{study}/participants", json=ids)
             if response.status_code == 201:
                 entry = response.json()
                 consent = await http.post(
@@ -76,7 +77,8 @@ async def play(base_url: str, study: str, record: Played, *, seed: int = 0, time
                         seen.append(message["tick"])
                         retries = 0
                         if message["status"] == "running" and rng.random() < 0.05:
-                            await ws.send(json.dumps({"type": "interrupt", "action": rng.choice(["up", "down", "left", "right"])}))
+                            move = rng.choice(["up", "down", "left", "right"])
+                            await ws.send(json.dumps({"type": "interrupt", "action": move}))
                     elif message["type"] == "trial_end":
                         record.end = message
                         return

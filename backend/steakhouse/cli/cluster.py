@@ -95,9 +95,8 @@ class LocalCluster:
         self.admin_token = admin_token or secrets.token_urlsafe(24)
         self.serve_args, self.env = list(serve_args), dict(env or {})
         self.proxy_port = proxy_port or free_port()
-        self.instances = {
-            f"node{i}": Instance(f"node{i}", free_port(), self.workdir / f"node{i}.log") for i in range(1, instances + 1)
-        }
+        names = [f"node{i}" for i in range(1, instances + 1)]
+        self.instances = {name: Instance(name, free_port(), self.workdir / f"{name}.log") for name in names}
         self.proxy: subprocess.Popen[bytes] | None = None
 
     @property
