@@ -9,7 +9,7 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from steakhouse.server.game.manager import TrialManager
-from steakhouse.server.routes import admin, exports, health, pages, participants, studies, trials, ws
+from steakhouse.server.routes import admin, exports, health, pages, participants, screening, studies, trials, ws
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
 from steakhouse.server.unavailable import install_database_unavailable
@@ -37,7 +37,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         lifespan=lifespan,
     )
     install_database_unavailable(app)
-    for module in (health, studies, participants, trials, admin, exports, pages, ws):
+    for module in (health, studies, participants, screening, trials, admin, exports, pages, ws):
         app.include_router(module.router)
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")

@@ -156,6 +156,16 @@ def participant_rows(session: Session, context: ExportContext) -> Iterator[Row]:
             "last_active_at": p.last_active_at,
             "trials_total": len(p.trials),
             "trials_done": sum(1 for t in p.trials if t.status in ("done", "abandoned")),
+            "check_result": p.check_result,
+            "check_reason": p.check_reason,
+            "check_rtt_ms": p.check_rtt_ms,
+            "check_window_width": p.check_window_width,
+            "check_window_height": p.check_window_height,
+            "check_webgl": p.check_webgl,
+            "check_touch_only": p.check_touch,
+            "check_ua_family": p.check_ua_family,
+            "check_attempts": p.check_attempts,
+            "checked_at": p.checked_at,
         }
 
 

@@ -131,6 +131,32 @@ def _external_columns(context: ExportContext) -> list[Column]:
     ]
 
 
+# The browser and connection check before consent: its latest attempt (empty: never checked,
+# e.g. a participant that entered through the API, like `steakhouse bots`).
+CHECK_COLUMNS: tuple[Column, ...] = (
+    Column("check_result", "text", "passed | failed: the latest browser check before consent."),
+    Column(
+        "check_reason",
+        "text",
+        "Why the check failed, `code: detail` joined by `; ` (codes: window_size, round_trip, "
+        "webgl, device); empty when it passed.",
+    ),
+    Column(
+        "check_rtt_ms",
+        "number",
+        "Median round trip of the check's websocket pings to the server (empty: none answered).",
+        "ms",
+    ),
+    Column("check_window_width", "integer", "Browser window (viewport) width at the check.", "CSS px"),
+    Column("check_window_height", "integer", "Browser window (viewport) height at the check.", "CSS px"),
+    Column("check_webgl", "boolean", "WebGL worked (empty: not tested, the study does not need it)."),
+    Column("check_touch_only", "boolean", "The only pointer was a touch screen (phone or tablet)."),
+    Column("check_ua_family", "text", "Browser family from the User-Agent header (Chrome, Firefox, Safari, …)."),
+    Column("check_attempts", "integer", "Checks made (a failed one may be retried)."),
+    Column("checked_at", "datetime", "Time of the latest check.", "UTC"),
+)
+
+
 def participant_columns(context: ExportContext) -> list[Column]:
     return [
         STUDY,
@@ -145,14 +171,16 @@ def participant_columns(context: ExportContext) -> list[Column]:
         Column(
             "order_index",
             "integer",
-            "Index of the counterbalanced condition order assigned at enrolment, from 0.",
+            "Index of the counterbalanced condition order assigned at enrolment, from 0 "
+            "(empty: screened out, no order held).",
         ),
         Column("order_key", "text", "That order as text: `planner/layout` cells, in play order."),
         Column(
             "status",
             "text",
             "consent_pending | in_progress | completed | abandoned (idle longer than the "
-            "study's session timeout without finishing) | excluded (flagged by a researcher).",
+            "study's session timeout without finishing) | excluded (flagged by a researcher) | "
+            "screened_out (failed the browser check before consent; see check_reason).",
         ),
         Column("excluded", "boolean", "true when a researcher excluded the participant."),
         Column("exclusion_reason", "text", "The researcher's reason for the exclusion."),
@@ -162,6 +190,7 @@ def participant_columns(context: ExportContext) -> list[Column]:
         Column("last_active_at", "datetime", "Last request or tick of this participant.", "UTC"),
         Column("trials_total", "integer", "Trials assigned, practice included."),
         Column("trials_done", "integer", "Trials finished (done or abandoned)."),
+        *CHECK_COLUMNS,
     ]
 
 

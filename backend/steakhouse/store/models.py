@@ -85,8 +85,9 @@ class Participant(Base):
     # The identifying recruitment id, "<KEY>:<value>" (e.g. "PROLIFIC_PID:5f3a..."): the resume key.
     external_key: Mapped[str] = mapped_column(String(200))
     external_ids: Mapped[dict[str, str]] = mapped_column(JSONType)
-    order_index: Mapped[int] = mapped_column(Integer)
-    order_key: Mapped[str] = mapped_column(String(1000))
+    # None while screened out: a participant who failed the browser check holds no order.
+    order_index: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    order_key: Mapped[str | None] = mapped_column(String(1000), nullable=True)
     status: Mapped[str] = mapped_column(String(20), default="consent_pending")
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     last_active_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
@@ -94,6 +95,17 @@ class Participant(Base):
     completed_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
     excluded_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
     exclusion_reason: Mapped[str | None] = mapped_column(Text, nullable=True)
+    # The latest browser and connection check before consent (None: never checked, e.g. bots).
+    check_result: Mapped[str | None] = mapped_column(String(10), nullable=True)  # passed | failed
+    check_reason: Mapped[str | None] = mapped_column(Text, nullable=True)
+    check_rtt_ms: Mapped[float | None] = mapped_column(Float, nullable=True)
+    check_window_width: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    check_window_height: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    check_webgl: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
+    check_touch: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
+    check_ua_family: Mapped[str | None] = mapped_column(String(40), nullable=True)
+    check_attempts: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    checked_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
 
     study_version: Mapped[StudyVersion] = relationship()
     trials: Mapped[list[Trial]] = relationship(back_populates="participant", order_by="Trial.position")

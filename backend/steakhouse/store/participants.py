@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from datetime import datetime
 
 from sqlalchemy import case, func, select
@@ -14,6 +15,22 @@ from steakhouse.store.types import utcnow
 CONSENT_PENDING = "consent_pending"
 IN_PROGRESS = "in_progress"
 COMPLETED = "completed"
+# Failed the browser check before consent: kept with the reason, holding no order and no trials.
+SCREENED_OUT = "screened_out"
+
+
+@dataclass(frozen=True, slots=True)
+class CheckRecord:
+    """One browser check's outcome and figures, as stored on the participant."""
+
+    passed: bool
+    reason: str | None
+    rtt_ms: float | None
+    window_width: int
+    window_height: int
+    webgl: bool | None
+    touch: bool | None
+    ua_family: str
 
 
 def get_participant(session: Session, *, participant_id: str) -> Participant | None:
@@ -47,9 +64,10 @@ def create_participant(
     study_version_id: int,
     external_key: str,
     external_ids: dict[str, str],
-    order_index: int,
-    order_key: str,
+    order_index: int | None,
+    order_key: str | None,
 ) -> Participant:
+    """A new participant: with an order (consent pending), or without one (screened out)."""
     now = utcnow()
     participant = Participant(
         id=participant_id,
@@ -59,7 +77,7 @@ def create_participant(
         external_ids=external_ids,
         order_index=order_index,
         order_key=order_key,
-        status=CONSENT_PENDING,
+        status=CONSENT_PENDING if order_key is not None else SCREENED_OUT,
         created_at=now,
         last_active_at=now,
     )
@@ -83,7 +101,8 @@ def order_fill(session: Session, *, study_id: int, active_since: datetime) -> di
     """Per order key: completed, in_progress (active since the cutoff), abandoned, excluded.
 
     Only `completed` + `in_progress` hold a counterbalancing slot: excluded participants never
-    do, and unfinished sessions idle since before `active_since` have timed out.
+    do, and unfinished sessions idle since before `active_since` have timed out. Screened-out
+    participants hold no order at all.
     """
     excluded = Participant.excluded_at.is_not(None)
     done = Participant.status == COMPLETED
@@ -101,9 +120,43 @@ def order_fill(session: Session, *, study_id: int, active_since: datetime) -> di
     )
     fill: dict[str, dict[str, int]] = {}
     for key, kind, count in rows:
+        if key is None:  # screened out: no order
+            continue
         entry = fill.setdefault(key, {"completed": 0, "in_progress": 0, "abandoned": 0, "excluded": 0})
         entry[kind] = count
     return fill
+
+
+def give_order(session: Session, *, participant: Participant, order_index: int, order_key: str) -> None:
+    """A screened-out participant who has now passed the check takes an order."""
+    participant.order_index = order_index
+    participant.order_key = order_key
+    participant.status = CONSENT_PENDING
+    participant.last_active_at = utcnow()
+    session.flush()
+
+
+def record_check(session: Session, *, participant: Participant, check: CheckRecord) -> None:
+    """Store the latest browser check's figures and outcome (earlier attempts are counted)."""
+    participant.check_result = "passed" if check.passed else "failed"
+    participant.check_reason = check.reason
+    participant.check_rtt_ms = check.rtt_ms
+    participant.check_window_width = check.window_width
+    participant.check_window_height = check.window_height
+    participant.check_webgl = check.webgl
+    participant.check_touch = check.touch
+    participant.check_ua_family = check.ua_family
+    participant.check_attempts = (participant.check_attempts or 0) + 1
+    participant.checked_at = utcnow()
+    participant.last_active_at = participant.checked_at
+    session.flush()
+
+
+def count_screened_out(session: Session, *, study_id: int) -> int:
+    return (
+        session.scalar(select(func.count()).where(Participant.study_id == study_id, Participant.status == SCREENED_OUT))
+        or 0
+    )
 
 
 def touch(session: Session, *, participant_id: str) -> None:
@@ -139,8 +192,8 @@ def exclude(session: Session, *, participant: Participant, reason: str) -> None:
 def derived_status(participant: Participant, *, active_since: datetime) -> str:
     if participant.excluded_at is not None:
         return "excluded"
-    if participant.status == COMPLETED:
-        return COMPLETED
+    if participant.status in (COMPLETED, SCREENED_OUT):
+        return participant.status
     if participant.last_active_at < active_since:
         return "abandoned"
     return participant.status

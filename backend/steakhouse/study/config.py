@@ -16,6 +16,8 @@ Shape (see `studies/paper_2x2.toml` for a full example)::
     [planners.NAME]  scalar parameters of that planner level
     [questionnaire]  preset ("likert" | "nasa_tlx" | "likert+nasa_tlx" | "none"), items = [...]
     [completion]     code, redirect_url
+    [requirements]   check, min_window_width, min_window_height, max_round_trip_ms, pings,
+                     webgl ("auto" | "required" | "not_required"), desktop_only
 """
 
 from __future__ import annotations
@@ -117,6 +119,25 @@ class Completion(_Strict):
     redirect_url: AnyHttpUrl | None = None
 
 
+class Requirements(_Strict):
+    """What the participant's browser and connection must offer, checked before consent.
+
+    The defaults fit the participant page at phone size (portrait) and up, and a connection
+    that answers well within one tick at the default 4 Hz. `webgl = "auto"` asks for WebGL only
+    when the study shows a first-person view.
+    """
+
+    check: bool = True
+    min_window_width: int = Field(default=360, ge=200, le=4000)
+    min_window_height: int = Field(default=540, ge=200, le=4000)
+    max_round_trip_ms: float = Field(default=250.0, gt=0, le=10_000)
+    # Pings over the check websocket; the median of their round trips is what is compared.
+    pings: int = Field(default=10, ge=3, le=20)
+    webgl: Literal["auto", "required", "not_required"] = "auto"
+    # Phones and tablets (a coarse pointer only) get a polite page instead of the study.
+    desktop_only: bool = False
+
+
 class StudyConfig(_Strict):
     slug: Name
     title: str = Field(min_length=1, max_length=200)
@@ -143,6 +164,7 @@ class StudyConfig(_Strict):
     planners: dict[Name, dict[Name, Scalar]] = Field(default_factory=dict)
     questionnaire: Questionnaire = Questionnaire()
     completion: Completion
+    requirements: Requirements = Requirements()
 
     @model_validator(mode="after")
     def _planner_tables_match_levels(self) -> StudyConfig:
@@ -228,7 +250,7 @@ def _loc(loc: tuple[int | str, ...]) -> str:
 
 
 def _known_keys() -> list[str]:
-    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Between, Questionnaire, Completion]
+    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Between, Questionnaire, Completion, Requirements]
     models.append(QuestionnaireItem)
     return sorted({name for model in models for name in model.model_fields})
 

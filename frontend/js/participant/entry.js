@@ -1,7 +1,9 @@
-// Entry from the recruitment link: read the study and the recruitment ids, enter (or resume).
+// Entry from the recruitment link: read the study and the recruitment ids, check the browser
+// (a pass enrols), or enter (or resume) directly when the study asks for no check.
 
 import { ApiError, api } from "../net/api.js";
 import { h, mount } from "../ui/dom.js";
+import { postCheck, runCheck } from "./check.js";
 import { Session, externalIds, studySlug } from "./session.js";
 
 /** The participant's Session, or null after showing why the study cannot be entered. */
@@ -24,5 +26,9 @@ export async function enterStudy(ctx) {
     throw err;
   }
   const session = new Session(slug, externalIds());
+  // The browser check comes before consent, once: a reload with a saved token has passed it.
+  if (ctx.study.requirements?.check && !session.token) {
+    session.adopt(await runCheck(ctx, ctx.study.requirements, postCheck(slug, session.ids)));
+  }
   return session;
 }

@@ -7,6 +7,7 @@ import { drawObject } from "../render/kitchen.js";
 import { fromFrame } from "../render/scene.js";
 import { h, mount } from "../ui/dom.js";
 import { objectLabel, subtaskLabel } from "../ui/labels.js";
+import { hasTouch, touchControls } from "./touch.js";
 import { viewFactory } from "./views.js";
 
 // Keys by physical position (event.code), so WASD/E work on AZERTY and other layouts too.
@@ -104,14 +105,20 @@ class Game {
     this.subtaskText = h("p", { testid: "current-subtask" }, "none");
     this.buttons = h("div", { class: "subtasks", role: "group", "aria-label": "Tasks" });
     this.message = h("p", { class: "message", "aria-live": "polite" });
+    this.touch = hasTouch();
     const panel = h(
       "aside",
       { class: "side-panel", "aria-label": "Your status and tasks" },
-      h("div", { class: "stat" }, h("h2", {}, "Orders left"), this.ordersText),
-      h("div", { class: "stat" }, h("h2", {}, "You hold"), h("p", { class: "holding" }, this.holdingIcon, this.holdingText)),
-      h("div", { class: "stat" }, h("h2", {}, "Current task"), this.subtaskText),
-      h("h2", {}, "Choose a task"),
+      h(
+        "div",
+        { class: "stats" },
+        h("div", { class: "stat" }, h("h2", {}, "Orders left"), this.ordersText),
+        h("div", { class: "stat" }, h("h2", {}, "You hold"), h("p", { class: "holding" }, this.holdingIcon, this.holdingText)),
+        h("div", { class: "stat current-task" }, h("h2", {}, "Current task"), this.subtaskText),
+      ),
+      h("h2", { class: "choose" }, "Choose a task"),
       this.buttons,
+      this.touch ? touchControls((action, e) => this.tapMove(action, e)) : null,
       this.message,
       h(
         "p",
@@ -121,7 +128,9 @@ class Game {
       ),
     );
     const main = h("div", { class: "game-main" }, h("div", { class: "game-status" }, this.title, this.tickText, this.connText), this.canvasWrap);
-    this.root = h("section", { class: "game", testid: "game" }, main, panel);
+    this.root = h("section", { class: this.touch ? "game touch" : "game", testid: "game" }, main, panel);
+    // The page is sized to the window while a trial runs (css: body.in-game), so nothing scrolls.
+    document.body.classList.add("in-game");
     mount(this.ctx.app, this.root);
   }
 
@@ -170,6 +179,12 @@ class Game {
     window.__steakhouse.lastFrame = frame;
     window.__steakhouse.firstFrame ??= frame;
     window.__steakhouse.frames += 1;
+    // The view's shape, so the layout can give the canvas exactly the room it needs.
+    const aspect = `${frame.width} / ${frame.height}`;
+    if (aspect !== this.aspect) {
+      this.aspect = aspect;
+      this.root.style.setProperty("--view-aspect", aspect);
+    }
     this.view.show(fromFrame(frame), Math.min(this.tickMs * 0.9, 450));
     this.updatePanel(frame);
     if (fresh && this.pending && this.sentTick !== frame.tick) {
@@ -189,6 +204,7 @@ class Game {
     const ictx = this.holdingIcon.getContext("2d");
     ictx.clearRect(0, 0, 40, 40);
     if (holding) drawObject(ictx, holding, 20, 20, 13, false);
+    this.holdingIcon.hidden = !holding;
     const current = frame.human?.subtask ?? null;
     this.subtaskText.textContent = subtaskLabel(current);
     const names = frame.subtasks ?? [];
@@ -234,6 +250,12 @@ class Game {
 
   interrupt(action) {
     this.sendInput({ type: "interrupt", action });
+  }
+
+  /** A tap on the touch pad: a move like its key; focus goes back to the game, as after a click. */
+  tapMove(action, e) {
+    this.interrupt(action);
+    if (e.detail > 0) this.canvas.focus({ preventScroll: true });
   }
 
   /** One input per tick: a second one in the same tick waits for the next frame (latest wins). */
@@ -329,6 +351,7 @@ class Game {
     for (const b of this.buttons.querySelectorAll("button")) b.disabled = true;
     setTimeout(() => {
       this.view.destroy();
+      document.body.classList.remove("in-game");
       this.done();
     }, END_PAUSE_MS);
   }

@@ -46,7 +46,11 @@ export class Session {
   }
 
   async enter() {
-    const entry = await withRetry(() => api.post(`/api/studies/${encodeURIComponent(this.slug)}/participants`, { external_ids: this.ids }));
+    return this.adopt(await withRetry(() => api.post(`/api/studies/${encodeURIComponent(this.slug)}/participants`, { external_ids: this.ids })));
+  }
+
+  /** Keep an entry (from the entry route, or from a passed browser check). */
+  adopt(entry) {
     this.participantId = entry.participant_id;
     this.token = entry.token;
     sessionStorage.setItem(this.storageKey, JSON.stringify({ participant_id: this.participantId, token: this.token }));

@@ -19,7 +19,7 @@ from steakhouse.server.schemas.participant import (
     TrialStatusPublic,
 )
 from steakhouse.server.services import flow
-from steakhouse.server.services.enrollment import MissingIdentity, StudyNotFound, enroll
+from steakhouse.server.services.enrollment import Enrollment, MissingIdentity, ScreenedOut, StudyNotFound, enroll
 from steakhouse.store.models import Participant
 
 router = APIRouter(tags=["participants"])
@@ -39,6 +39,15 @@ def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateD
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}") from None
     except MissingIdentity as exc:
         raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=str(exc)) from None
+    except ScreenedOut as exc:
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            detail=f"this participant did not pass the browser check ({exc}); run the check again",
+        ) from None
+    return entry_public(entry)
+
+
+def entry_public(entry: Enrollment) -> EntryPublic:
     participant = entry.participant
     return EntryPublic(
         participant_id=participant.id,

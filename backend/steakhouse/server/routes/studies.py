@@ -5,9 +5,10 @@ from __future__ import annotations
 from fastapi import APIRouter, HTTPException, status
 
 from steakhouse.server.deps import SessionDep
-from steakhouse.server.schemas.study import StudyPublic
+from steakhouse.server.schemas.study import RequirementsPublic, StudyPublic
 from steakhouse.server.services.catalog import config_of
 from steakhouse.store import studies as study_store
+from steakhouse.study.screening import needs_webgl
 
 router = APIRouter(prefix="/api/studies", tags=["studies"])
 
@@ -26,4 +27,5 @@ def read_study(slug: str, session: SessionDep) -> StudyPublic:
         consent=config.consent,
         instructions=config.instructions,
         trials_total=practice + len(config.conditions) * config.trials_per_condition,
+        requirements=RequirementsPublic(**config.requirements.model_dump(exclude={"webgl"}), webgl=needs_webgl(config)),
     )

@@ -16,6 +16,7 @@ class StudySummary(BaseModel):
     origin: str
     created_at: datetime
     participants: int
+    screened_out: int = Field(description="participants who failed the browser check (no order held)")
     warnings: list[str]
 
 
@@ -104,7 +105,7 @@ class ParticipantAdmin(BaseModel):
     external_ids: dict[str, str]
     status: str
     study_version: int
-    order_index: int
+    order_index: int | None = Field(description="null while screened out")
     order: list[str]
     created_at: datetime
     last_active_at: datetime
@@ -112,6 +113,9 @@ class ParticipantAdmin(BaseModel):
     completed_at: datetime | None
     excluded: bool
     exclusion_reason: str | None
+    check_result: str | None = Field(description="latest browser check: passed | failed | null")
+    check_reason: str | None
+    check_rtt_ms: float | None
     trials_done: int
     trials_total: int
     trials: list[TrialAdmin]

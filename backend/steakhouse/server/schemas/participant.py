@@ -103,3 +103,37 @@ class AnswersPublic(BaseModel):
     answers: dict[str, int | float | str]
     created: bool
     next: NextStep
+
+
+class CheckCreate(BaseModel):
+    """What the participant's browser measured before consent (the user agent comes from the
+    request's own header). Small by design: a handful of numbers."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    external_ids: dict[ExternalKey, ExternalValue] = Field(max_length=16)
+    window_width: int = Field(ge=0, le=100_000)
+    window_height: int = Field(ge=0, le=100_000)
+    # Round trips of the check socket's pings, in ms; empty when it could not connect.
+    rtt_ms: list[Annotated[float, Field(ge=0, le=600_000)]] = Field(max_length=20)
+    webgl: bool | None = None
+    touch_only: bool = False
+
+
+class CheckFailurePublic(BaseModel):
+    code: Literal["window_size", "round_trip", "webgl", "device"]
+    message: str
+    fix: str
+
+
+class CheckResultPublic(BaseModel):
+    """Passed: `entry` is the enrolment (as POST .../participants gives it). Failed: `reasons`
+    says why and how to fix it; the participant holds no order and may check again."""
+
+    passed: bool
+    reasons: list[CheckFailurePublic]
+    rtt_ms: float | None = Field(description="median round trip of the pings")
+    window_width: int
+    window_height: int
+    ua_family: str
+    entry: EntryPublic | None = None

@@ -4,6 +4,10 @@ Concurrency: a new participant is created inside one transaction that first take
 lock (store.studies.lock_study), then re-checks the recruitment id, counts the order fill and
 inserts. Two simultaneous entries therefore see each other's rows, and cannot both take the
 last free slot of an order; the unique (study, recruitment id) key backs up the resume check.
+
+Screening: a recruitment id that fails the browser check before consent is kept as a
+participant without an order (`screen_out`), so it never counts towards the fill. It takes an
+order only once it passes (`enroll` with the passed check), chosen from the fill at that moment.
 """
 
 from __future__ import annotations
@@ -20,7 +24,8 @@ from steakhouse.server.services.catalog import config_of
 from steakhouse.store import participants as participant_store
 from steakhouse.store import studies as study_store
 from steakhouse.store import trials as trial_store
-from steakhouse.store.models import Participant, Study
+from steakhouse.store.models import Participant, Study, StudyVersion
+from steakhouse.store.participants import CheckRecord
 from steakhouse.store.types import utcnow
 from steakhouse.study.config import Condition, StudyConfig
 from steakhouse.study.counterbalance import choose_order, condition_orders, order_key
@@ -38,6 +43,14 @@ class StudyNotFound(LookupError):
 
 class MissingIdentity(ValueError):
     pass
+
+
+class ScreenedOut(PermissionError):
+    """This recruitment id failed the browser check and has not passed it since."""
+
+    def __init__(self, reason: str | None) -> None:
+        super().__init__(reason or "failed the browser check")
+        self.reason = reason
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,12 +84,27 @@ def active_cutoff(config: StudyConfig, now: datetime) -> datetime:
     return now - timedelta(minutes=config.session_timeout_minutes)
 
 
-def _resume(session: Session, participant: Participant) -> Enrollment:
+def _resume(session: Session, participant: Participant, check: CheckRecord | None) -> Enrollment:
+    if check is not None:
+        participant_store.record_check(session, participant=participant, check=check)
     token = new_token()
     participant_store.add_token(session, participant_id=participant.id, token_hash=hash_token(token))
     participant.last_active_at = utcnow()
     session.commit()
     return Enrollment(participant=participant, token=token, resumed=True)
+
+
+def _locked_lookup(session: Session, *, study: Study, key: str) -> Participant | None:
+    """Take the study's enrolment lock, then look the recruitment id up again."""
+    # End any read transaction so the lock is the first statement of a fresh one (SQLite
+    # cannot upgrade a stale read snapshot to a write without failing).
+    session.commit()
+    study_store.lock_study(session, study_id=study.id)
+    return participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
+
+
+def _screened_out(participant: Participant | None) -> bool:
+    return participant is not None and participant.status == participant_store.SCREENED_OUT
 
 
 def enroll(
@@ -85,26 +113,70 @@ def enroll(
     slug: str,
     external_ids: Mapping[str, str],
     planner_names: Collection[str],
+    check: CheckRecord | None = None,
 ) -> Enrollment:
+    """Resume, or assign an order and trials. `check` is a passed browser check: it is stored
+    with the participant, and it is what lets a participant screened out earlier take an order
+    now (without one, such a participant is refused with ScreenedOut)."""
     study = study_store.get_study(session, slug=slug)
     if study is None:
         raise StudyNotFound(slug)
     key = identity_of(external_ids)
     existing = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
-    if existing is not None:
-        return _resume(session, existing)
-    # End any read transaction so the lock below is the first statement of a fresh one (SQLite
-    # cannot upgrade a stale read snapshot to a write without failing).
-    session.commit()
-    study_store.lock_study(session, study_id=study.id)
-    existing = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
-    if existing is not None:  # a simultaneous entry with the same id got here first
-        return _resume(session, existing)
-    participant = _assign(session, study=study, external_key=key, external_ids=external_ids, planners=planner_names)
+    if existing is not None and not _screened_out(existing):
+        return _resume(session, existing, check)
+    if _screened_out(existing) and check is None:
+        raise ScreenedOut(existing.check_reason if existing else None)
+    existing = _locked_lookup(session, study=study, key=key)
+    if existing is not None and not _screened_out(existing):  # a simultaneous entry got here first
+        return _resume(session, existing, check)
+    if existing is not None and check is None:
+        session.rollback()
+        raise ScreenedOut(existing.check_reason)
+    participant = _assign(
+        session, study=study, external_key=key, external_ids=external_ids, planners=planner_names, existing=existing
+    )
+    if check is not None:
+        participant_store.record_check(session, participant=participant, check=check)
     token = new_token()
     participant_store.add_token(session, participant_id=participant.id, token_hash=hash_token(token))
     session.commit()
     return Enrollment(participant=participant, token=token, resumed=False)
+
+
+def screen_out(session: Session, *, slug: str, external_ids: Mapping[str, str], check: CheckRecord) -> Participant:
+    """Record a failed browser check. A new recruitment id becomes a screened-out participant
+    with no order and no trials, so it takes no counterbalancing slot; one that already holds
+    an order (it entered before) keeps it, and only the check's figures are updated."""
+    study = study_store.get_study(session, slug=slug)
+    if study is None:
+        raise StudyNotFound(slug)
+    key = identity_of(external_ids)
+    participant = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
+    if participant is None:
+        participant = _locked_lookup(session, study=study, key=key)
+    if participant is None:
+        version = _version(session, study)
+        participant = participant_store.create_participant(
+            session,
+            participant_id=f"p_{secrets.token_hex(8)}",
+            study_id=study.id,
+            study_version_id=version.id,
+            external_key=key,
+            external_ids=dict(external_ids),
+            order_index=None,
+            order_key=None,
+        )
+    participant_store.record_check(session, participant=participant, check=check)
+    session.commit()
+    return participant
+
+
+def _version(session: Session, study: Study) -> StudyVersion:
+    version = study_store.current_version(session, study_id=study.id)
+    if version is None:
+        raise StudyNotFound(study.slug)
+    return version
 
 
 def _assign(
@@ -114,24 +186,33 @@ def _assign(
     external_key: str,
     external_ids: Mapping[str, str],
     planners: Collection[str],
+    existing: Participant | None,
 ) -> Participant:
-    version = study_store.current_version(session, study_id=study.id)
-    if version is None:
-        raise StudyNotFound(study.slug)
+    """The least-filled order and its trials, for a new participant or a screened-out one
+    (who enrols under the current config version, like a new one)."""
+    version = _version(session, study)
     config = config_of(version)
     orders = condition_orders(config)
     counts = order_counts(session, study_id=study.id, orders=orders, active_since=active_cutoff(config, utcnow()))
     index = choose_order(counts)
-    participant = participant_store.create_participant(
-        session,
-        participant_id=f"p_{secrets.token_hex(8)}",
-        study_id=study.id,
-        study_version_id=version.id,
-        external_key=external_key,
-        external_ids=dict(external_ids),
-        order_index=index,
-        order_key=order_key(orders[index]),
-    )
+    if existing is None:
+        participant = participant_store.create_participant(
+            session,
+            participant_id=f"p_{secrets.token_hex(8)}",
+            study_id=study.id,
+            study_version_id=version.id,
+            external_key=external_key,
+            external_ids=dict(external_ids),
+            order_index=index,
+            order_key=order_key(orders[index]),
+        )
+    else:
+        participant = existing
+        participant.study_version_id = version.id
+        participant.external_ids = dict(external_ids)
+        participant_store.give_order(
+            session, participant=participant, order_index=index, order_key=order_key(orders[index])
+        )
     _create_trials(session, participant=participant, config=config, order=orders[index], planners=planners)
     return participant
 

@@ -1,0 +1,350 @@
+"""The participant's page on the screens they bring, in real Chromium: during a trial the
+kitchen and every offered task button are inside the window and the page does not scroll, at
+1280x720, 1024x600, a phone in portrait (touch emulation) and after resizing; a trial played by
+taps on the touch pad; and the browser check before consent, which screens a participant on a
+slow connection out without taking their counterbalancing slot."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import secrets
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+import pytest
+from playwright.sync_api import Browser, BrowserContext, Page, expect
+from playwright.sync_api import Error as PlaywrightError
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+from tests.e2e.conftest import _require_chromium
+from tests.utils.server import LiveServer, live_server
+from tests.utils.slow_proxy import slow_proxy
+
+pytestmark = pytest.mark.browser
+
+TICK_HZ = 10.0
+FIT_STUDY = """
+slug = "fit"
+title = "Layout test"
+horizon = 3000
+consent = "Layout test."
+instructions = "Layout test."
+[factors]
+planner = ["greedy"]
+layout = ["island_1"]
+[questionnaire]
+preset = "none"
+[completion]
+code = "FIT-DONE"
+"""
+TOUCH_STUDY = """
+slug = "touch"
+title = "Touch test"
+consent = "Touch test."
+instructions = "Touch test."
+[practice]
+layout = "practice"
+horizon = 40
+[factors]
+planner = ["greedy"]
+layout = ["island_1"]
+[questionnaire]
+preset = "none"
+[completion]
+code = "TOUCH-DONE"
+"""
+# Two conditions: a balanced Latin square of two orders, so who takes which order shows.
+SLOTS_STUDY = """
+slug = "slots"
+title = "Slot test"
+consent = "Slot test."
+instructions = "Slot test."
+[factors]
+planner = ["greedy"]
+layout = ["island_1", "u_shaped_1"]
+[questionnaire]
+preset = "none"
+[requirements]
+max_round_trip_ms = 150
+[completion]
+code = "SLOTS-DONE"
+"""
+DESKTOP = {"viewport": {"width": 1280, "height": 720}}
+PHONE = {"viewport": {"width": 390, "height": 844}, "device_scale_factor": 2, "has_touch": True, "is_mobile": True}
+# Read in one go, so the buttons cannot be rebuilt between two measurements.
+LAYOUT_JS = """() => {
+  const box = (el) => { const r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+  const s = window.__steakhouse;
+  const testids = (sel) => [...document.querySelectorAll(sel)].map((el) => [el.dataset.testid, box(el)]);
+  // Elements that are drawn on top at their centre and near each corner: nothing covers them.
+  const covered = [...document.querySelectorAll("[data-testid^=subtask-], [data-testid^=touch-], [data-testid=game-canvas]")]
+    .filter((el) => {
+      const [l, t, r, b] = box(el);
+      const points = [[(l + r) / 2, (t + b) / 2], [l + 8, t + 8], [r - 8, t + 8], [l + 8, b - 8], [r - 8, b - 8]];
+      return points.some(([x, y]) => !el.contains(document.elementFromPoint(x, y)));
+    })
+    .map((el) => el.dataset.testid);
+  return {
+    frame: s.lastFrame,
+    tile: s.view.tile,
+    canvas: box(document.querySelector("[data-testid=game-canvas]")),
+    buttons: testids("[data-testid^=subtask-]"),
+    pads: testids("[data-testid^=touch-]"),
+    width: innerWidth,
+    height: innerHeight,
+    scrollHeight: document.scrollingElement.scrollHeight,
+    scrollWidth: document.scrollingElement.scrollWidth,
+    scrollY: scrollY,
+    covered,
+  };
+}"""
+
+
+@pytest.fixture(scope="module")
+def screens_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    _require_chromium()
+    root = tmp_path_factory.mktemp("screens")
+    studies = root / "studies"
+    studies.mkdir()
+    for slug, text in (("fit", FIT_STUDY), ("touch", TOUCH_STUDY), ("slots", SLOTS_STUDY)):
+        (studies / f"{slug}.toml").write_text(text, encoding="utf-8")
+    with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
+        yield server
+
+
+def _context(browser: Browser, device: dict[str, Any]) -> BrowserContext:
+    return browser.new_context(**device)
+
+
+def _page(context: BrowserContext) -> Page:
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.js_errors = errors  # type: ignore[attr-defined]
+    return page
+
+
+def _start_first_trial(page: Page, url: str) -> dict[str, Any]:
+    page.goto(url)
+    # The browser check passes on loopback and goes on to consent by itself.
+    page.get_by_test_id("consent-accept").click()
+    page.get_by_test_id("start-trial").click()
+    page.wait_for_function("() => window.__steakhouse && window.__steakhouse.lastFrame && window.__steakhouse.lastFrame.tick >= 2")
+    return page.evaluate("() => window.__steakhouse.lastFrame")
+
+
+def _inside(box: list[float], width: int, height: int) -> bool:
+    left, top, right, bottom = box
+    return right > left and bottom > top and left >= 0 and top >= 0 and right <= width + 0.5 and bottom <= height + 0.5
+
+
+def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
+    """The canvas and every offered task button inside the window, no page scrolling."""
+    m = page.evaluate(LAYOUT_JS)
+    w, h = m["width"], m["height"]
+    offered = {f"subtask-{name}" for name in m["frame"]["subtasks"]}
+    shown = {testid for testid, _ in m["buttons"]}
+    assert offered == shown, f"buttons {shown} but the frame offers {offered}"
+    assert _inside(m["canvas"], w, h), f"canvas {m['canvas']} outside the {w}x{h} window"
+    outside = [(t, b) for t, b in m["buttons"] if not _inside(b, w, h)]
+    assert not outside, f"task buttons outside the {w}x{h} window: {outside}"
+    assert m["scrollHeight"] <= h and m["scrollWidth"] <= w, f"page scrolls: {m['scrollWidth']}x{m['scrollHeight']} in {w}x{h}"
+    assert m["scrollY"] == 0
+    assert m["covered"] == [], f"covered by something else: {m['covered']}"
+    if touch:
+        pads = dict(m["pads"])
+        assert set(pads) == {f"touch-{a}" for a in ("up", "down", "left", "right", "stay", "interact")}
+        for testid, box in [*m["buttons"], *m["pads"]]:
+            assert box[2] - box[0] >= 44 and box[3] - box[1] >= 44, f"{testid} is smaller than 44 px: {box}"
+            assert _inside(box, w, h), f"{testid} outside the window: {box}"
+    else:
+        assert m["pads"] == [], "touch controls shown without a touch screen"
+    return m
+
+
+def _resize_and_check(page: Page, width: int, height: int, *, touch: bool = False) -> dict[str, Any]:
+    before = page.evaluate("() => window.__steakhouse.view.tile")
+    page.set_viewport_size({"width": width, "height": height})
+    with contextlib.suppress(PlaywrightTimeout):  # the same tile size can be right for the new window
+        page.wait_for_function(f"() => window.__steakhouse.view.tile !== {before}", timeout=3000)
+    page.wait_for_timeout(100)
+    return assert_fits(page, touch=touch)
+
+
+@pytest.mark.parametrize(
+    ("device", "size"),
+    [(DESKTOP, (1280, 720)), (DESKTOP, (1024, 600)), (PHONE, (390, 844))],
+    ids=["1280x720", "1024x600", "phone-390x844"],
+)
+def test_kitchen_and_every_task_fit_without_scrolling(
+    browser: Browser, screens_server: LiveServer, shots: Path, device: dict[str, Any], size: tuple[int, int]
+) -> None:
+    touch = bool(device.get("has_touch"))
+    context = _context(browser, {**device, "viewport": {"width": size[0], "height": size[1]}})
+    try:
+        page = _page(context)
+        _start_first_trial(page, f"{screens_server.base_url}/study/fit?PROLIFIC_PID=fit-{secrets.token_hex(4)}")
+        first = assert_fits(page, touch=touch)
+        assert len(first["buttons"]) == 6  # empty-handed: every pick-up and station task at once
+        name = f"{size[0]}x{size[1]}"
+        page.screenshot(path=str(shots / f"fit-{name}.png"))
+        # The canvas uses the room the panel leaves: no more than a tile short of it one way.
+        canvas_w = first["canvas"][2] - first["canvas"][0]
+        canvas_h = first["canvas"][3] - first["canvas"][1]
+        assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.45 * size[1], f"canvas {canvas_w}x{canvas_h} is small"
+        if touch:
+            # A smaller phone, and the page still fits.
+            _resize_and_check(page, 360, 640, touch=True)
+            page.screenshot(path=str(shots / "fit-phone-360x640.png"))
+        else:
+            smaller = _resize_and_check(page, size[0] - 180, size[1] - 60)
+            larger = _resize_and_check(page, 1600, 900)
+            assert larger["tile"] > smaller["tile"], "the canvas did not grow with the window"
+            # Tall and narrow (a window dragged thin): the panel goes under the kitchen.
+            tall = _resize_and_check(page, 700, 1000)
+            assert tall["buttons"][0][1][1] > tall["canvas"][3], "panel not under the kitchen"
+            page.screenshot(path=str(shots / "fit-700x1000.png"))
+        assert page.js_errors == []  # type: ignore[attr-defined]
+    finally:
+        context.close()
+
+
+def _events(server: LiveServer, trial_id: str) -> list[dict[str, Any]]:
+    with server.client() as http:
+        page = http.get(
+            f"/api/admin/trials/{trial_id}/events", params={"after_tick": -1, "limit": 1000}, headers=server.admin_headers
+        ).json()
+    return [e["payload"] for e in page["events"]]
+
+
+def test_a_trial_played_by_taps_on_the_touch_pad(browser: Browser, screens_server: LiveServer, shots: Path) -> None:
+    context = _context(browser, PHONE)
+    try:
+        page = _page(context)
+        start = _start_first_trial(page, f"{screens_server.base_url}/study/touch?PROLIFIC_PID=touch-{secrets.token_hex(4)}")
+        trial_id = page.evaluate("() => window.__steakhouse.trialId")
+        assert_fits(page, touch=True)
+        page.screenshot(path=str(shots / "touch-pad.png"))
+
+        # Several taps within one tick are one input now and the latest one at the next tick:
+        # the keyboard's rule.
+        sent = page.evaluate(
+            """() => new Promise((resolve) => {
+                 const s = window.__steakhouse; const tick = s.lastFrame.tick; const before = s.inputsSent;
+                 for (const a of ["left", "right", "stay"]) document.querySelector(`[data-testid=touch-${a}]`).click();
+                 const now = s.inputsSent - before;
+                 const wait = () => s.lastFrame.tick >= tick + 2 ? resolve([now, s.inputsSent - before]) : setTimeout(wait, 10);
+                 wait();
+               })"""
+        )
+        assert sent == [1, 2], f"inputs sent in the tick and after it: {sent}"
+
+        # Play the practice to its end by taps only: a step, then "use", round the kitchen.
+        plan = ["down", "interact", "right", "interact", "up", "interact", "left", "interact", "stay"]
+        tapped: list[str] = []
+        last_tick = start["tick"]
+        deadline = time.monotonic() + 60
+        game = page.get_by_test_id("game")
+        while game.count() and page.evaluate("() => window.__steakhouse.trialId") == trial_id:
+            assert time.monotonic() < deadline, "the practice did not end"
+            frame = page.evaluate("() => window.__steakhouse.lastFrame")
+            if frame["status"] != "running":
+                break
+            if frame["tick"] > last_tick:
+                action = plan[len(tapped) % len(plan)]
+                try:
+                    page.get_by_test_id(f"touch-{action}").tap(timeout=1000)
+                except PlaywrightError:  # the round ended under the finger
+                    break
+                tapped.append(action)
+                last_tick = frame["tick"]
+            page.wait_for_timeout(20)
+        assert len(tapped) >= 15, f"only {len(tapped)} taps in the practice"
+        expect(page.get_by_test_id("start-trial")).to_be_visible(timeout=20_000)  # on to the next round
+        assert page.js_errors == []  # type: ignore[attr-defined]
+    finally:
+        context.close()
+
+    deadline = time.monotonic() + 15
+    while not (events := _events(screens_server, trial_id)) or not events[-1].get("done"):
+        assert time.monotonic() < deadline, "the practice's events were not all written"
+        time.sleep(0.2)
+    moves = [e["human_action"] for e in events if e["interrupt"]]
+    assert set(moves) == {"up", "down", "left", "right", "stay", "interact"}, moves
+    # Every tap reached the server as a direct move, one per tick, in the order tapped (the
+    # last one may come after the round ended). The three quick taps were two moves.
+    assert moves[:2] == ["left", "stay"], moves
+    assert moves[2:] == tapped[: len(moves) - 2] and len(moves) - 2 >= len(tapped) - 1, (moves, tapped)
+
+
+def _admin(server: LiveServer, path: str) -> Any:
+    with server.client() as http:
+        response = http.get(path, headers=server.admin_headers)
+        assert response.status_code == 200, response.text
+        return response.json()
+
+
+def _record(server: LiveServer, pid: str) -> dict[str, Any]:
+    rows = _admin(server, "/api/admin/studies/slots/participants")
+    return next(p for p in rows if p["external_ids"].get("PROLIFIC_PID") == pid)
+
+
+def test_slow_connection_is_screened_out_without_taking_a_slot(
+    browser: Browser, screens_server: LiveServer, shots: Path
+) -> None:
+    server = screens_server
+    port = urlsplit(server.base_url).port
+    assert port is not None
+    slow_pid, next_pid = f"slow-{secrets.token_hex(4)}", f"next-{secrets.token_hex(4)}"
+    fill = _admin(server, "/api/admin/studies/slots/counterbalance")
+    counted = [o["counted"] for o in fill["orders"]]
+    expected = min(range(len(counted)), key=lambda i: (counted[i], i))  # the order a new entry gets
+
+    context = _context(browser, DESKTOP)
+    try:
+        page = _page(context)
+        # Every byte from the server 200 ms late: the check's pings take over 200 ms.
+        with slow_proxy("127.0.0.1", port, delay_s=0.2) as proxy:
+            page.goto(f"{proxy.base_url}/study/slots?PROLIFIC_PID={slow_pid}", timeout=60_000)
+            reason = page.get_by_test_id("check-reason-round_trip")
+            expect(reason).to_be_visible(timeout=30_000)
+            expect(reason).to_contain_text("150 ms or less")
+            expect(reason).to_contain_text("How to fix it")
+            expect(page.get_by_test_id("consent-accept")).to_have_count(0)
+            page.screenshot(path=str(shots / "check-failed.png"))
+            first = _record(server, slow_pid)
+            assert first["status"] == "screened_out" and first["order_index"] is None and first["trials"] == []
+            assert first["check_reason"].startswith("round_trip: median round trip")
+            assert first["check_rtt_ms"] > 150
+            # Trying again on the same slow line: still out, still no slot.
+            page.get_by_test_id("check-retry").click()
+            expect(page.get_by_test_id("browser-check")).to_be_visible()
+            expect(page.get_by_test_id("check-failed")).to_be_visible(timeout=30_000)
+        fill = _admin(server, "/api/admin/studies/slots/counterbalance")
+        assert [o["counted"] for o in fill["orders"]] == counted, "the screened-out participant took a slot"
+
+        # The next participant, on a good connection, gets the order the slow one would have had.
+        other = _page(context)
+        other.goto(f"{server.base_url}/study/slots?PROLIFIC_PID={next_pid}")
+        other.get_by_test_id("consent-accept").click()
+        expect(other.get_by_test_id("start-trial")).to_be_visible()
+        assert _record(server, next_pid)["order_index"] == expected
+        assert page.js_errors == [] and other.js_errors == []  # type: ignore[attr-defined]
+    finally:
+        context.close()
+
+    with server.client() as http:
+        text = http.get("/api/admin/studies/slots/export/participants.csv", headers=server.admin_headers).text
+        studies = http.get("/api/admin/studies", headers=server.admin_headers).json()
+    rows = {r["ext_PROLIFIC_PID"]: r for r in csv.DictReader(io.StringIO(text))}
+    slow = rows[slow_pid]
+    assert slow["status"] == "screened_out" and slow["order_index"] == "" and slow["check_attempts"] == "2"
+    assert slow["check_reason"].startswith("round_trip:") and float(slow["check_rtt_ms"]) > 150
+    assert slow["check_ua_family"] == "Chrome Headless" and slow["check_window_width"] == "1280"
+    assert rows[next_pid]["check_result"] == "passed" and float(rows[next_pid]["check_rtt_ms"]) < 150
+    assert next(s for s in studies if s["slug"] == "slots")["screened_out"] >= 1
