@@ -75,6 +75,7 @@ max_round_trip_ms = 150
 code = "SLOTS-DONE"
 """
 DESKTOP = {"viewport": {"width": 1280, "height": 720}}
+TOUCH_LAPTOP = {"viewport": {"width": 1024, "height": 600}, "has_touch": True}
 PHONE = {"viewport": {"width": 390, "height": 844}, "device_scale_factor": 2, "has_touch": True, "is_mobile": True}
 # Read in one go, so the buttons cannot be rebuilt between two measurements.
 LAYOUT_JS = """() => {
@@ -178,8 +179,8 @@ def _resize_and_check(page: Page, width: int, height: int, *, touch: bool = Fals
 
 @pytest.mark.parametrize(
     ("device", "size"),
-    [(DESKTOP, (1280, 720)), (DESKTOP, (1024, 600)), (PHONE, (390, 844))],
-    ids=["1280x720", "1024x600", "phone-390x844"],
+    [(DESKTOP, (1280, 720)), (DESKTOP, (1024, 600)), (PHONE, (390, 844)), (TOUCH_LAPTOP, (1024, 600))],
+    ids=["1280x720", "1024x600", "phone-390x844", "touch-laptop-1024x600"],
 )
 def test_kitchen_and_every_task_fit_without_scrolling(
     browser: Browser, screens_server: LiveServer, shots: Path, device: dict[str, Any], size: tuple[int, int]
@@ -191,13 +192,15 @@ def test_kitchen_and_every_task_fit_without_scrolling(
         _start_first_trial(page, f"{screens_server.base_url}/study/fit?PROLIFIC_PID=fit-{secrets.token_hex(4)}")
         first = assert_fits(page, touch=touch)
         assert len(first["buttons"]) == 6  # empty-handed: every pick-up and station task at once
-        name = f"{size[0]}x{size[1]}"
+        name = f"{'touch-' if touch else ''}{size[0]}x{size[1]}"
         page.screenshot(path=str(shots / f"fit-{name}.png"))
         # The canvas uses the room the panel leaves: no more than a tile short of it one way.
         canvas_w = first["canvas"][2] - first["canvas"][0]
         canvas_h = first["canvas"][3] - first["canvas"][1]
         assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.45 * size[1], f"canvas {canvas_w}x{canvas_h} is small"
-        if touch:
+        if device is TOUCH_LAPTOP:
+            _resize_and_check(page, 1280, 720, touch=True)
+        elif touch:
             # A smaller phone, and the page still fits.
             _resize_and_check(page, 360, 640, touch=True)
             page.screenshot(path=str(shots / "fit-phone-360x640.png"))
@@ -335,6 +338,19 @@ def test_slow_connection_is_screened_out_without_taking_a_slot(
         expect(other.get_by_test_id("start-trial")).to_be_visible()
         assert _record(server, next_pid)["order_index"] == expected
         assert page.js_errors == [] and other.js_errors == []  # type: ignore[attr-defined]
+
+        # The researcher's dashboard counts the screened out, on the list and the study page.
+        admin = _page(context)
+        admin.goto(f"{server.base_url}/admin")
+        admin.get_by_test_id("admin-token").fill(server.admin_token)
+        admin.get_by_test_id("admin-login").click()
+        expect(admin.get_by_test_id("screened-out-slots")).to_have_text("1")
+        admin.get_by_test_id("study-slots").click()
+        expect(admin.get_by_test_id("screened-out-count")).to_have_attribute("data-count", "1")
+        row = admin.locator(f"tr[data-participant='{first['participant_id']}']")
+        expect(row).to_have_attribute("data-status", "screened_out")
+        expect(row).to_contain_text("round_trip")
+        admin.screenshot(path=str(shots / "dashboard-screened-out.png"), full_page=True)
     finally:
         context.close()
 

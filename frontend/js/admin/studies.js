@@ -29,6 +29,7 @@ export async function showStudies(app) {
       h("td", {}, s.title),
       h("td", { class: "num" }, String(s.version)),
       h("td", { class: "num" }, String(s.participants)),
+      h("td", { class: "num", testid: `screened-out-${s.slug}` }, String(s.screened_out)),
       h("td", {}, s.origin),
       h("td", {}, s.warnings.length ? h("ul", {}, s.warnings.map((w) => h("li", {}, w))) : "–"),
     ),
@@ -43,7 +44,7 @@ export async function showStudies(app) {
         { class: "card" },
         h("h1", {}, "Studies"),
         studies.length
-          ? h("table", { class: "data" }, h("thead", {}, h("tr", {}, ["Study", "Title", "Version", "Participants", "Loaded from", "Warnings"].map((c) => h("th", { scope: "col" }, c)))), h("tbody", {}, rows))
+          ? h("table", { class: "data" }, h("thead", {}, h("tr", {}, ["Study", "Title", "Version", "Participants", "Screened out", "Loaded from", "Warnings"].map((c) => h("th", { scope: "col" }, c)))), h("tbody", {}, rows))
           : h("p", {}, "No studies yet: load a config below, or put a TOML file in studies/ and restart the server."),
       ),
       configLoader(() => showStudies(app)),
@@ -108,6 +109,13 @@ function trialChip(trial) {
   return h("span", { class: "trial-chip", dataset: { trial: trial.trial_id, status: trial.status } }, label, statusBadge(trial.status), buttons);
 }
 
+/** How many the browser check before consent turned away (they hold no order). */
+function screenedOutNote(participants) {
+  const out = participants.filter((p) => p.status === "screened_out").length;
+  const text = out === 1 ? "1 participant screened out" : `${out} participants screened out`;
+  return h("p", { class: "muted", testid: "screened-out-count", dataset: { count: out } }, `${text} by the browser check before consent (holding no order).`);
+}
+
 function participantsTable(participants) {
   if (!participants.length) return h("p", {}, "No participants yet.");
   return h(
@@ -123,8 +131,14 @@ function participantsTable(participants) {
           { dataset: { participant: p.participant_id, status: p.status }, testid: `participant-${p.participant_id}` },
           h("td", {}, h("code", {}, p.participant_id)),
           h("td", {}, Object.entries(p.external_ids).map(([k, v]) => h("div", {}, `${k}: ${v}`))),
-          h("td", {}, statusBadge(p.status), p.excluded ? h("div", { class: "muted" }, p.exclusion_reason ?? "") : null),
-          h("td", {}, h("div", {}, `#${p.order_index}`), h("div", { class: "muted" }, p.order.join(" → "))),
+          h(
+            "td",
+            {},
+            statusBadge(p.status),
+            p.excluded ? h("div", { class: "muted" }, p.exclusion_reason ?? "") : null,
+            p.status === "screened_out" ? h("div", { class: "muted" }, p.check_reason ?? "") : null,
+          ),
+          h("td", {}, p.order_index === null ? h("span", { class: "muted" }, "none") : [h("div", {}, `#${p.order_index}`), h("div", { class: "muted" }, p.order.join(" → "))]),
           h("td", { class: "num" }, `${p.trials_done}/${p.trials_total}`),
           h("td", {}, when(p.completed_at)),
           h("td", {}, h("div", { class: "trial-list" }, p.trials.map(trialChip))),
@@ -180,7 +194,7 @@ export async function showStudy(app, slug) {
   const auto = h("input", { type: "checkbox", id: "auto-refresh", checked: true });
   async function refresh() {
     const [participants, fill] = await Promise.all([adminApi.get(`${base}/participants`), adminApi.get(`${base}/counterbalance`)]);
-    mount(participantsBox, participantsTable(participants));
+    mount(participantsBox, screenedOutNote(participants), participantsTable(participants));
     mount(fillBox, fillTable(fill));
     updated.textContent = `updated ${new Date().toLocaleTimeString()}`;
   }
