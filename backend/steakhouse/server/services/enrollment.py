@@ -156,20 +156,34 @@ def screen_out(session: Session, *, slug: str, external_ids: Mapping[str, str], 
     if participant is None:
         participant = _locked_lookup(session, study=study, key=key)
     if participant is None:
-        version = _version(session, study)
-        participant = participant_store.create_participant(
-            session,
-            participant_id=f"p_{secrets.token_hex(8)}",
-            study_id=study.id,
-            study_version_id=version.id,
-            external_key=key,
-            external_ids=dict(external_ids),
-            order_index=None,
-            order_key=None,
+        participant = _new_participant(
+            session, study=study, version=_version(session, study), external_key=key, external_ids=external_ids
         )
     participant_store.record_check(session, participant=participant, check=check)
     session.commit()
     return participant
+
+
+def _new_participant(
+    session: Session,
+    *,
+    study: Study,
+    version: StudyVersion,
+    external_key: str,
+    external_ids: Mapping[str, str],
+    order: tuple[int, str] | None = None,
+) -> Participant:
+    """A new participant holding `order` (index, key), or none (screened out)."""
+    return participant_store.create_participant(
+        session,
+        participant_id=f"p_{secrets.token_hex(8)}",
+        study_id=study.id,
+        study_version_id=version.id,
+        external_key=external_key,
+        external_ids=dict(external_ids),
+        order_index=order[0] if order else None,
+        order_key=order[1] if order else None,
+    )
 
 
 def _version(session: Session, study: Study) -> StudyVersion:
@@ -196,15 +210,13 @@ def _assign(
     counts = order_counts(session, study_id=study.id, orders=orders, active_since=active_cutoff(config, utcnow()))
     index = choose_order(counts)
     if existing is None:
-        participant = participant_store.create_participant(
+        participant = _new_participant(
             session,
-            participant_id=f"p_{secrets.token_hex(8)}",
-            study_id=study.id,
-            study_version_id=version.id,
+            study=study,
+            version=version,
             external_key=external_key,
-            external_ids=dict(external_ids),
-            order_index=index,
-            order_key=order_key(orders[index]),
+            external_ids=external_ids,
+            order=(index, order_key(orders[index])),
         )
     else:
         participant = existing
