@@ -22,7 +22,9 @@ CHROME_UA = "Mozilla/5.0 (X11; Linux x86_64) AppleWebKit/537.36 (KHTML, like Gec
 FIREFOX_UA = "Mozilla/5.0 (X11; Linux x86_64; rv:133.0) Gecko/20100101 Firefox/133.0"
 
 
-def check(http: httpx.Client, pid: str, *, rtt: list[float], width: int = 1280, height: int = 720, ua: str = CHROME_UA) -> dict[str, Any]:
+def check(
+    http: httpx.Client, pid: str, *, rtt: list[float], width: int = 1280, height: int = 720, ua: str = CHROME_UA
+) -> dict[str, Any]:
     response = http.post(
         "/api/studies/paper_2x2/checks",
         json={
@@ -114,7 +116,9 @@ def test_failed_check_takes_no_slot_and_a_passed_retry_enrols(live: LiveServer) 
         assert [t["trial_id"] for t in resumed["entry"]["trials"]] == [t["trial_id"] for t in entry["trials"]]
         assert counted(http, live) == [1, 1, 0, 0]
 
-        summary = next(s for s in http.get("/api/admin/studies", headers=live.admin_headers).json() if s["slug"] == "paper_2x2")
+        summary = next(
+            s for s in http.get("/api/admin/studies", headers=live.admin_headers).json() if s["slug"] == "paper_2x2"
+        )
         assert summary["screened_out"] == 2  # tiny, sideways
         text = http.get("/api/admin/studies/paper_2x2/export/participants.csv", headers=live.admin_headers).text
         codebook = http.get("/api/admin/studies/paper_2x2/export/codebook.md", headers=live.admin_headers).text
@@ -149,7 +153,13 @@ def test_check_socket_answers_pings_with_their_seq_and_refuses_anything_else(liv
     async def talk() -> list[dict[str, Any]]:
         async with connect(live.ws_url("/ws/check"), open_timeout=30) as ws:
             replies = []
-            for message in ('{"type": "ping", "seq": 1}', '{"type": "ping", "seq": 2}', "not json", '{"type": "subtask"}', "x" * 500):
+            for message in (
+                '{"type": "ping", "seq": 1}',
+                '{"type": "ping", "seq": 2}',
+                "not json",
+                '{"type": "subtask"}',
+                "x" * 500,
+            ):
                 await ws.send(message)
                 replies.append(json.loads(await asyncio.wait_for(ws.recv(), 10)))
             return replies

@@ -83,7 +83,8 @@ LAYOUT_JS = """() => {
   const s = window.__steakhouse;
   const testids = (sel) => [...document.querySelectorAll(sel)].map((el) => [el.dataset.testid, box(el)]);
   // Elements that are drawn on top at their centre and near each corner: nothing covers them.
-  const covered = [...document.querySelectorAll("[data-testid^=subtask-], [data-testid^=touch-], [data-testid=game-canvas]")]
+  const controls = "[data-testid^=subtask-], [data-testid^=touch-], [data-testid=game-canvas]";
+  const covered = [...document.querySelectorAll(controls)]
     .filter((el) => {
       const [l, t, r, b] = box(el);
       const points = [[(l + r) / 2, (t + b) / 2], [l + 8, t + 8], [r - 8, t + 8], [l + 8, b - 8], [r - 8, b - 8]];
@@ -135,7 +136,9 @@ def _start_first_trial(page: Page, url: str) -> dict[str, Any]:
     # The browser check passes on loopback and goes on to consent by itself.
     page.get_by_test_id("consent-accept").click()
     page.get_by_test_id("start-trial").click()
-    page.wait_for_function("() => window.__steakhouse && window.__steakhouse.lastFrame && window.__steakhouse.lastFrame.tick >= 2")
+    page.wait_for_function(
+        "() => window.__steakhouse && window.__steakhouse.lastFrame && window.__steakhouse.lastFrame.tick >= 2"
+    )
     return page.evaluate("() => window.__steakhouse.lastFrame")
 
 
@@ -154,7 +157,9 @@ def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
     assert _inside(m["canvas"], w, h), f"canvas {m['canvas']} outside the {w}x{h} window"
     outside = [(t, b) for t, b in m["buttons"] if not _inside(b, w, h)]
     assert not outside, f"task buttons outside the {w}x{h} window: {outside}"
-    assert m["scrollHeight"] <= h and m["scrollWidth"] <= w, f"page scrolls: {m['scrollWidth']}x{m['scrollHeight']} in {w}x{h}"
+    assert m["scrollHeight"] <= h and m["scrollWidth"] <= w, (
+        f"page scrolls: {m['scrollWidth']}x{m['scrollHeight']} in {w}x{h}"
+    )
     assert m["scrollY"] == 0
     assert m["covered"] == [], f"covered by something else: {m['covered']}"
     if touch:
@@ -220,7 +225,9 @@ def test_kitchen_and_every_task_fit_without_scrolling(
 def _events(server: LiveServer, trial_id: str) -> list[dict[str, Any]]:
     with server.client() as http:
         page = http.get(
-            f"/api/admin/trials/{trial_id}/events", params={"after_tick": -1, "limit": 1000}, headers=server.admin_headers
+            f"/api/admin/trials/{trial_id}/events",
+            params={"after_tick": -1, "limit": 1000},
+            headers=server.admin_headers,
         ).json()
     return [e["payload"] for e in page["events"]]
 
@@ -229,7 +236,9 @@ def test_a_trial_played_by_taps_on_the_touch_pad(browser: Browser, screens_serve
     context = _context(browser, PHONE)
     try:
         page = _page(context)
-        start = _start_first_trial(page, f"{screens_server.base_url}/study/touch?PROLIFIC_PID=touch-{secrets.token_hex(4)}")
+        start = _start_first_trial(
+            page, f"{screens_server.base_url}/study/touch?PROLIFIC_PID=touch-{secrets.token_hex(4)}"
+        )
         trial_id = page.evaluate("() => window.__steakhouse.trialId")
         assert_fits(page, touch=True)
         page.screenshot(path=str(shots / "touch-pad.png"))
@@ -241,7 +250,10 @@ def test_a_trial_played_by_taps_on_the_touch_pad(browser: Browser, screens_serve
                  const s = window.__steakhouse; const tick = s.lastFrame.tick; const before = s.inputsSent;
                  for (const a of ["left", "right", "stay"]) document.querySelector(`[data-testid=touch-${a}]`).click();
                  const now = s.inputsSent - before;
-                 const wait = () => s.lastFrame.tick >= tick + 2 ? resolve([now, s.inputsSent - before]) : setTimeout(wait, 10);
+                 const wait = () => {
+                   if (s.lastFrame.tick >= tick + 2) resolve([now, s.inputsSent - before]);
+                   else setTimeout(wait, 10);
+                 };
                  wait();
                })"""
         )

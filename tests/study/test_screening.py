@@ -82,7 +82,10 @@ def test_webgl_is_needed_when_asked_or_for_a_first_person_view() -> None:
     assert needs_webgl(parse_study_text(between)) is True
     practice_only = MINIMAL + '[practice]\nlayout = "practice"\nview = "first_person"\n'
     assert needs_webgl(parse_study_text(practice_only)) is True
-    assert needs_webgl(parse_study_text('view = "first_person"\n' + MINIMAL + '[requirements]\nwebgl = "not_required"\n')) is False
+    assert (
+        needs_webgl(parse_study_text('view = "first_person"\n' + MINIMAL + '[requirements]\nwebgl = "not_required"\n'))
+        is False
+    )
 
 
 def test_requirements_table_is_validated_with_named_fields() -> None:
@@ -93,16 +96,26 @@ def test_requirements_table_is_validated_with_named_fields() -> None:
     assert any(p.startswith("s.toml: requirements.pings:") for p in problems)
 
 
+WEBKIT = "AppleWebKit/537.36 (KHTML, like Gecko)"
+SAFARI_KIT = "AppleWebKit/605.1.15 (KHTML, like Gecko)"
+
+
 @pytest.mark.parametrize(
     ("agent", "family"),
     [
-        ("Mozilla/5.0 (Windows NT 10.0; Win64; x64) AppleWebKit/537.36 (KHTML, like Gecko) Chrome/131.0.0.0 Safari/537.36", "Chrome"),
-        ("Mozilla/5.0 (Windows NT 10.0; Win64; x64) AppleWebKit/537.36 (KHTML, like Gecko) Chrome/131.0.0.0 Safari/537.36 Edg/131.0.0.0", "Edge"),
-        ("Mozilla/5.0 (Macintosh; Intel Mac OS X 14_2) AppleWebKit/605.1.15 (KHTML, like Gecko) Version/17.2 Safari/605.1.15", "Safari"),
-        ("Mozilla/5.0 (iPhone; CPU iPhone OS 17_2 like Mac OS X) AppleWebKit/605.1.15 (KHTML, like Gecko) CriOS/131.0 Mobile/15E148 Safari/604.1", "Chrome"),
+        (f"Mozilla/5.0 (Windows NT 10.0; Win64; x64) {WEBKIT} Chrome/131.0.0.0 Safari/537.36", "Chrome"),
+        (f"Mozilla/5.0 (Windows NT 10.0; Win64; x64) {WEBKIT} Chrome/131.0.0.0 Safari/537.36 Edg/131.0.0.0", "Edge"),
+        (f"Mozilla/5.0 (Macintosh; Intel Mac OS X 14_2) {SAFARI_KIT} Version/17.2 Safari/605.1.15", "Safari"),
+        (
+            f"Mozilla/5.0 (iPhone; CPU iPhone OS 17_2 like Mac OS X) {SAFARI_KIT} CriOS/131.0 Mobile Safari/604.1",
+            "Chrome",
+        ),
         ("Mozilla/5.0 (Android 14; Mobile; rv:133.0) Gecko/133.0 Firefox/133.0", "Firefox"),
-        ("Mozilla/5.0 (Linux; Android 14) AppleWebKit/537.36 (KHTML, like Gecko) SamsungBrowser/25.0 Chrome/121.0 Mobile Safari/537.36", "Samsung Internet"),
-        ("Mozilla/5.0 (X11; Linux x86_64) AppleWebKit/537.36 (KHTML, like Gecko) HeadlessChrome/131.0.0.0 Safari/537.36", "Chrome Headless"),
+        (
+            f"Mozilla/5.0 (Linux; Android 14) {WEBKIT} SamsungBrowser/25.0 Chrome/121.0 Mobile Safari/537.36",
+            "Samsung Internet",
+        ),
+        (f"Mozilla/5.0 (X11; Linux x86_64) {WEBKIT} HeadlessChrome/131.0.0.0 Safari/537.36", "Chrome Headless"),
         ("curl/8.5.0", "other"),
         (None, "other"),
     ],

@@ -95,6 +95,7 @@ def slow_proxy(upstream_host: str, upstream_port: int, *, delay_s: float) -> Ite
     thread.start()
     if not started.wait(10):
         raise RuntimeError("the slow proxy did not start")
+
     async def shutdown() -> None:
         # Every task: the server's serve_forever and each open connection's pumps.
         for task in asyncio.all_tasks():
