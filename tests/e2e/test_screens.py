@@ -17,11 +17,12 @@ from typing import Any
 from urllib.parse import urlsplit
 
 import pytest
-from playwright.sync_api import Browser, BrowserContext, Page, expect
+from playwright.sync_api import Browser, BrowserContext, Page, Playwright, expect, sync_playwright
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-from tests.e2e.conftest import _require_chromium
+from tests.e2e.conftest import CHROMIUM, CHROMIUM_ARGS, _require_chromium
+from tests.e2e.test_first_person import GL_ARGS
 from tests.utils.server import LiveServer, live_server
 from tests.utils.slow_proxy import slow_proxy
 
@@ -58,6 +59,7 @@ preset = "none"
 [completion]
 code = "TOUCH-DONE"
 """
+FIT_FP_STUDY = FIT_STUDY.replace('slug = "fit"', 'slug = "fitfp"\nview = "first_person"')
 # Two conditions: a balanced Latin square of two orders, so who takes which order shows.
 SLOTS_STUDY = """
 slug = "slots"
@@ -93,7 +95,6 @@ LAYOUT_JS = """() => {
     .map((el) => el.dataset.testid);
   return {
     frame: s.lastFrame,
-    tile: s.view.tile,
     canvas: box(document.querySelector("[data-testid=game-canvas]")),
     buttons: testids("[data-testid^=subtask-]"),
     pads: testids("[data-testid^=touch-]"),
@@ -113,10 +114,42 @@ def screens_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveSer
     root = tmp_path_factory.mktemp("screens")
     studies = root / "studies"
     studies.mkdir()
-    for slug, text in (("fit", FIT_STUDY), ("touch", TOUCH_STUDY), ("slots", SLOTS_STUDY)):
+    for slug, text in (("fit", FIT_STUDY), ("fitfp", FIT_FP_STUDY), ("touch", TOUCH_STUDY), ("slots", SLOTS_STUDY)):
         (studies / f"{slug}.toml").write_text(text, encoding="utf-8")
     with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
         yield server
+
+
+# One Playwright for the module (the sync API allows only one per thread at a time), and from it
+# the plain browser, one with software WebGL (first person) and one with WebGL switched off.
+@pytest.fixture(scope="module")
+def playwright() -> Iterator[Playwright]:
+    _require_chromium()
+    with sync_playwright() as pw:
+        yield pw
+
+
+def _launch(playwright: Playwright, args: list[str]) -> Iterator[Browser]:
+    chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=args)
+    try:
+        yield chromium
+    finally:
+        chromium.close()
+
+
+@pytest.fixture(scope="module")
+def browser(playwright: Playwright) -> Iterator[Browser]:
+    yield from _launch(playwright, CHROMIUM_ARGS)
+
+
+@pytest.fixture(scope="module")
+def gl_browser(playwright: Playwright) -> Iterator[Browser]:
+    yield from _launch(playwright, GL_ARGS)
+
+
+@pytest.fixture(scope="module")
+def no_gl_browser(playwright: Playwright) -> Iterator[Browser]:
+    yield from _launch(playwright, [*CHROMIUM_ARGS, "--disable-webgl"])
 
 
 def _context(browser: Browser, device: dict[str, Any]) -> BrowserContext:
@@ -173,11 +206,19 @@ def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
     return m
 
 
+def _area(box: list[float]) -> float:
+    return (box[2] - box[0]) * (box[3] - box[1])
+
+
 def _resize_and_check(page: Page, width: int, height: int, *, touch: bool = False) -> dict[str, Any]:
-    before = page.evaluate("() => window.__steakhouse.view.tile")
+    size_js = (
+        "() => { const r = document.querySelector('[data-testid=game-canvas]').getBoundingClientRect();"
+        " return r.width * r.height; }"
+    )
+    before = page.evaluate(size_js)
     page.set_viewport_size({"width": width, "height": height})
-    with contextlib.suppress(PlaywrightTimeout):  # the same tile size can be right for the new window
-        page.wait_for_function(f"() => window.__steakhouse.view.tile !== {before}", timeout=3000)
+    with contextlib.suppress(PlaywrightTimeout):  # the same size can be right for the new window
+        page.wait_for_function(f"() => ({size_js})() !== {before}", timeout=3000)
     page.wait_for_timeout(100)
     return assert_fits(page, touch=touch)
 
@@ -199,7 +240,7 @@ def test_kitchen_and_every_task_fit_without_scrolling(
         assert len(first["buttons"]) == 6  # empty-handed: every pick-up and station task at once
         name = f"{'touch-' if touch else ''}{size[0]}x{size[1]}"
         page.screenshot(path=str(shots / f"fit-{name}.png"))
-        # The canvas uses the room the panel leaves: no more than a tile short of it one way.
+        # The canvas uses the room the panel leaves.
         canvas_w = first["canvas"][2] - first["canvas"][0]
         canvas_h = first["canvas"][3] - first["canvas"][1]
         assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.45 * size[1], f"canvas {canvas_w}x{canvas_h} is small"
@@ -212,7 +253,7 @@ def test_kitchen_and_every_task_fit_without_scrolling(
         else:
             smaller = _resize_and_check(page, size[0] - 180, size[1] - 60)
             larger = _resize_and_check(page, 1600, 900)
-            assert larger["tile"] > smaller["tile"], "the canvas did not grow with the window"
+            assert _area(larger["canvas"]) > _area(smaller["canvas"]), "the canvas did not grow with the window"
             # Tall and narrow (a window dragged thin): the panel goes under the kitchen.
             tall = _resize_and_check(page, 700, 1000)
             assert tall["buttons"][0][1][1] > tall["canvas"][3], "panel not under the kitchen"
@@ -220,6 +261,45 @@ def test_kitchen_and_every_task_fit_without_scrolling(
         assert page.js_errors == []  # type: ignore[attr-defined]
     finally:
         context.close()
+
+
+@pytest.mark.parametrize(("device", "size"), [(DESKTOP, (1024, 600)), (PHONE, (390, 844))], ids=["1024x600", "phone"])
+def test_first_person_view_fits_the_same_way(
+    gl_browser: Browser, screens_server: LiveServer, shots: Path, device: dict[str, Any], size: tuple[int, int]
+) -> None:
+    touch = bool(device.get("has_touch"))
+    context = _context(gl_browser, {**device, "viewport": {"width": size[0], "height": size[1]}})
+    try:
+        page = _page(context)
+        _start_first_trial(page, f"{screens_server.base_url}/study/fitfp?PROLIFIC_PID=fitfp-{secrets.token_hex(4)}")
+        m = assert_fits(page, touch=touch)
+        canvas_w, canvas_h = m["canvas"][2] - m["canvas"][0], m["canvas"][3] - m["canvas"][1]
+        assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.4 * size[1], f"3-D view {canvas_w}x{canvas_h} is small"
+        page.screenshot(path=str(shots / f"fit-first-person-{size[0]}x{size[1]}.png"))
+        if not touch:
+            _resize_and_check(page, 1280, 720)
+        assert page.js_errors == []  # type: ignore[attr-defined]
+    finally:
+        context.close()
+
+
+def test_no_webgl_for_a_first_person_study_is_screened_out_with_its_reason(
+    no_gl_browser: Browser, screens_server: LiveServer
+) -> None:
+    pid = f"nogl-{secrets.token_hex(4)}"
+    context = _context(no_gl_browser, DESKTOP)
+    try:
+        page = _page(context)
+        page.goto(f"{screens_server.base_url}/study/fitfp?PROLIFIC_PID={pid}")
+        reason = page.get_by_test_id("check-reason-webgl")
+        expect(reason).to_be_visible(timeout=20_000)
+        expect(reason).to_contain_text("hardware acceleration")
+        expect(page.get_by_test_id("check-reason-round_trip")).to_have_count(0)
+    finally:
+        context.close()
+    rows = _admin(screens_server, "/api/admin/studies/fitfp/participants")
+    record = next(p for p in rows if p["external_ids"].get("PROLIFIC_PID") == pid)
+    assert record["status"] == "screened_out" and record["check_reason"].startswith("webgl: WebGL unavailable")
 
 
 def _events(server: LiveServer, trial_id: str) -> list[dict[str, Any]]:
