@@ -96,6 +96,7 @@ LAYOUT_JS = """() => {
   return {
     frame: s.lastFrame,
     canvas: box(document.querySelector("[data-testid=game-canvas]")),
+    panel: box(document.querySelector(".side-panel")),
     buttons: testids("[data-testid^=subtask-]"),
     pads: testids("[data-testid^=touch-]"),
     width: innerWidth,
@@ -180,6 +181,10 @@ def _inside(box: list[float], width: int, height: int) -> bool:
     return right > left and bottom > top and left >= 0 and top >= 0 and right <= width + 0.5 and bottom <= height + 0.5
 
 
+def _within(box: list[float], outer: list[float]) -> bool:
+    return box[0] >= outer[0] and box[1] >= outer[1] and box[2] <= outer[2] and box[3] <= outer[3]
+
+
 def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
     """The canvas and every offered task button inside the window, no page scrolling."""
     m = page.evaluate(LAYOUT_JS)
@@ -195,6 +200,8 @@ def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
     )
     assert m["scrollY"] == 0
     assert m["covered"] == [], f"covered by something else: {m['covered']}"
+    spilt = [t for t, b in [*m["buttons"], *m["pads"]] if not _within(b, m["panel"])]
+    assert not spilt, f"controls spill out of the panel {m['panel']}: {spilt}"
     if touch:
         pads = dict(m["pads"])
         assert set(pads) == {f"touch-{a}" for a in ("up", "down", "left", "right", "stay", "interact")}

@@ -4,6 +4,7 @@
 import { drawObject, drawScene, key } from "../render/kitchen.js";
 import { fromWorld } from "../render/scene.js";
 import { focusFirst, h, mount, paragraphs } from "../ui/dom.js";
+import { hasTouch } from "./touch.js";
 
 // An illustration only (the practice kitchen, mid-game); the rounds themselves come from the server.
 const PICTURE_LAYOUT = {
@@ -99,15 +100,17 @@ function legend() {
 }
 
 function controls() {
+  // On a touch screen the pad under the task buttons does what the keys do.
+  const pad = (label) => (hasTouch() ? [" · on screen: ", h("strong", {}, label)] : null);
   return h(
     "table",
     { class: "controls" },
     h("caption", {}, "Controls"),
     h("tbody", {},
       h("tr", {}, h("th", { scope: "row" }, "Task buttons or keys 1–9"), h("td", {}, "Choose what to do next; you walk there and do it by yourself.")),
-      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "←↑→↓"), " or ", h("kbd", {}, "W A S D")), h("td", {}, "Take one step yourself (this stops the current task).")),
-      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "Space")), h("td", {}, "Wait one step.")),
-      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "E"), " or ", h("kbd", {}, "Enter")), h("td", {}, "Use what you are facing: pick up, put down, chop, wash.")),
+      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "←↑→↓"), " or ", h("kbd", {}, "W A S D"), pad("← ↑ → ↓")), h("td", {}, "Take one step yourself (this stops the current task).")),
+      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "Space"), pad("Wait")), h("td", {}, "Wait one step.")),
+      h("tr", {}, h("th", { scope: "row" }, h("kbd", {}, "E"), " or ", h("kbd", {}, "Enter"), pad("Use")), h("td", {}, "Use what you are facing: pick up, put down, chop, wash.")),
     ),
   );
 }
