@@ -9,6 +9,7 @@ import json
 import random
 from dataclasses import dataclass, field
 from itertools import pairwise
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -38,6 +39,32 @@ class Played:
         return [max(0, max(a) - b[0]) for a, b in pairwise(played)]
 
 
+STUDY = """
+slug = "{slug}"
+title = "cluster test"
+horizon = {horizon}
+disconnect_grace_s = 60
+consent = "Test consent."
+instructions = "Test instructions."
+
+[factors]
+planner = ["greedy"]
+layout = ["{layout}"]
+
+[questionnaire]
+preset = "none"
+
+[completion]
+code = "CLUSTER-OK"
+"""
+
+
+def write_study(directory: Path, slug: str, horizon: int, layout: str = "practice") -> None:
+    """A one-trial study (greedy robot, no questionnaire)."""
+    text = STUDY.format(slug=slug, horizon=horizon, layout=layout)
+    (directory / f"{slug}.toml").write_text(text, encoding="utf-8")
+
+
 async def enter(http: httpx.AsyncClient, study: str, pid: str) -> tuple[str, str]:
     for attempt in range(20):  # an instance may be mid-restart: the proxy mostly hides it
         try:
@@ -57,7 +84,10 @@ async def enter(http: httpx.AsyncClient, study: str, pid: str) -> tuple[str, str
     raise RuntimeError(f"{pid}: could not enter the study")
 
 
-async def play(base_url: str, study: str, record: Played, *, seed: int = 0, timeout: float = 180.0) -> Played:
+async def play(
+    base_url: str, study: str, record: Played, *, seed: int = 0, timeout: float = 180.0, moves: float = 0.05
+) -> Played:
+    """Play to the trial's end; `moves`: the chance per frame of a random step (0: idle)."""
     pid = record.pid
     rng = random.Random(seed)
     async with httpx.AsyncClient(base_url=base_url, timeout=30.0) as http:
@@ -76,7 +106,7 @@ async def play(base_url: str, study: str, record: Played, *, seed: int = 0, time
                     if message["type"] == "frame":
                         seen.append(message["tick"])
                         retries = 0
-                        if message["status"] == "running" and rng.random() < 0.05:
+                        if message["status"] == "running" and rng.random() < moves:
                             move = rng.choice(["up", "down", "left", "right"])
                             await ws.send(json.dumps({"type": "interrupt", "action": move}))
                     elif message["type"] == "trial_end":

@@ -26,39 +26,20 @@ from steakhouse.store.leases import LEASE_S
 from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed
 
-from tests.server.cluster_player import Played, enter, play
+from tests.server.cluster_player import Played, enter, play, write_study
 from tests.server.wsclient import recv
 from tests.utils.db import fresh_postgres
 from tests.utils.server import REPO, live_server
 
 TICK_HZ = 20.0
-STUDY = """
-slug = "{slug}"
-title = "cluster test"
-horizon = {horizon}
-disconnect_grace_s = 60
-consent = "Test consent."
-instructions = "Test instructions."
-
-[factors]
-planner = ["greedy"]
-layout = ["practice"]
-
-[questionnaire]
-preset = "none"
-
-[completion]
-code = "CLUSTER-OK"
-"""
-
 pytestmark = pytest.mark.skipif(not Path(HAPROXY).exists(), reason="needs Debian's haproxy (.ci/run installs it)")
 
 
 @pytest.fixture(scope="module")
 def studies(tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("cluster-studies")
-    for slug, horizon in (("short", 200), ("long", 900)):
-        (directory / f"{slug}.toml").write_text(STUDY.format(slug=slug, horizon=horizon), encoding="utf-8")
+    write_study(directory, "short", 200)
+    write_study(directory, "long", 900, layout="island_1")  # four orders: outlasts the restarts
     return directory
 
 
