@@ -96,6 +96,13 @@ FPS_JS = """async (ms) => {
   return { raf_fps: n / s, rendered_fps: (v.frames - f0) / s, tick, ticks: tick - tick0, seconds: s };
 }"""
 
+# For the README's pictures: full resolution for this one frame (the dynamic resolution goes
+# back down within a second on this machine).
+SHARP_JS = """(path) => {
+  const v = path ? window.__steakhouse.view : window.__fpvView;
+  v.ratio = 1; v.renderer.setPixelRatio(1); v.resize(); v.flush();
+}"""
+
 
 @pytest.fixture(scope="module")
 def gl_browser() -> Iterator[Browser]:
@@ -207,7 +214,7 @@ def test_participant_plays_first_person_to_the_questionnaire(
     def picture(frame: dict[str, Any]) -> None:
         if not shot and frame["robot"] and frame["status"] == "running":
             shot.append(frame["tick"])
-            page.evaluate("() => window.__steakhouse.view.flush()")
+            page.evaluate(SHARP_JS, "__steakhouse.view")
             page.screenshot(path=str(shots / "first-person.png"))
 
     real = play_trial_by_clicking(page, timeout_s=120, during=picture)
@@ -254,6 +261,7 @@ def test_participant_plays_first_person_to_the_questionnaire(
         assert scene["eyes"]["pos"] == row["state"]["agents"][0]["pos"]
     admin.get_by_test_id("replay-scrubber").fill(str(in_view[len(in_view) // 2]))
     admin.evaluate("() => window.scrollTo(0, 0)")
+    admin.evaluate(SHARP_JS, None)
     admin.screenshot(path=str(shots / "replay-eyes.png"))
     admin.get_by_test_id("replay-eyes").click()
     expect(admin.get_by_test_id("replay-canvas")).to_be_visible()
@@ -264,3 +272,89 @@ def _events(server: LiveServer, trial_id: str) -> list[dict[str, Any]]:
     with server.client() as http:
         body = http.get(f"/api/admin/trials/{trial_id}/events?limit=5000", headers=server.admin_headers).json()
     return [e["payload"] for e in body["events"]]
+
+
+# The renderer alone, on scenes built here: remembered tiles (remember_seen) are drawn dimmed and
+# marked, only where they were seen; the robot is never remembered; without remember_seen a
+# tile leaves the picture as soon as it leaves the frame.
+VIEW_JS = """async (remember) => {
+  const { FirstPersonView } = await import("/static/js/render/first_person.js");
+  const { fromFrame } = await import("/static/js/render/scene.js");
+  const wrap = document.createElement("div");
+  wrap.style.width = "640px"; wrap.style.height = "360px";
+  const canvas = document.createElement("canvas");
+  wrap.append(canvas); document.body.append(wrap);
+  const view = new FirstPersonView(canvas, { container: wrap, fovDegrees: 90, rememberSeen: remember });
+  const frame = (visible, robot, facing) => ({ tick: 0, width: 5, height: 3, visible,
+    human: { pos: [2, 1], facing, holding: "onion", subtask: null }, robot, orders_left: 1, subtasks: [] });
+  const t = (x, y, tile, object = null) => ({ pos: [x, y], tile, object });
+  const out = [];
+  view.show(fromFrame(frame([t(2, 0, "X", "meat"), t(2, 1, " "), t(1, 1, " ")],
+    { pos: [1, 1], facing: [1, 0], holding: "plate" }, [0, -1])), 0);
+  view.flush(); out.push(view.drawn());
+  view.show(fromFrame(frame([t(3, 1, " "), t(4, 1, "S"), t(2, 1, " ")], null, [1, 0])), 0);
+  view.flush(); out.push(view.drawn());
+  const eyes = view.eyes();
+  view.destroy(); wrap.remove();
+  return { out, eyes };
+}"""
+
+
+@pytest.mark.parametrize("remember", [False, True])
+def test_view_draws_the_scene_and_remembers_only_when_asked(
+    fp_server: LiveServer, gl_page: Page, remember: bool
+) -> None:
+    gl_page.goto(f"{fp_server.base_url}/healthz")
+    result = gl_page.evaluate(VIEW_JS, remember)
+    first, second = result["out"]
+    key = lambda d: (d["kind"], d["name"], tuple(d["pos"]), d["remembered"])  # noqa: E731
+    assert sorted(map(key, first)) == sorted([
+        ("tile", "counter", (2, 0), False), ("object", "meat", (2, 0), False), ("tile", "floor", (2, 1), False),
+        ("tile", "floor", (1, 1), False), ("robot", "robot", (1, 1), False), ("held", "plate", (1, 1), False),
+        ("held", "onion", (2, 1), False),
+    ])
+    now = [("tile", "floor", (3, 1), False), ("tile", "serving", (4, 1), False), ("tile", "floor", (2, 1), False),
+           ("held", "onion", (2, 1), False)]
+    remembered = [("tile", "counter", (2, 0), True), ("object", "meat", (2, 0), True), ("tile", "floor", (1, 1), True)]
+    assert sorted(map(key, second)) == sorted(now + (remembered if remember else []))
+    assert result["eyes"]["pos"] == [2, 1] and result["eyes"]["hfov"] == 90
+
+
+# "Enter VR" against a stand-in for navigator.xr (headless Chromium has no XR device): hidden
+# when immersive-vr is unsupported or WebXR is absent, shown when supported, and a click asks
+# for an immersive-vr session and hands it to the view.
+XR_JS = """async (supported) => {
+  const calls = [];
+  const xr = supported === null ? undefined : {
+    isSessionSupported: async (mode) => { calls.push(["supported?", mode]); return supported; },
+    requestSession: async (mode, options) => {
+      calls.push(["request", mode, options]);
+      return { addEventListener() {}, end: async () => {} };
+    },
+  };
+  Object.defineProperty(navigator, "xr", { value: xr, configurable: true });
+  const { vrButton } = await import("/static/js/render/xr.js");
+  const sessions = [];
+  const view = { useXrSession: async (s) => { sessions.push(s); } };
+  const button = vrButton(document.body, view);
+  await new Promise((r) => setTimeout(r, 50));
+  const shown = !button.hidden;
+  if (shown) { button.click(); await new Promise((r) => setTimeout(r, 50)); }
+  const result = { shown, calls, sessions: sessions.length, text: button.textContent };
+  button.remove();
+  return result;
+}"""
+
+
+@pytest.mark.parametrize(("supported", "shown"), [(None, False), (False, False), (True, True)])
+def test_enter_vr_only_where_immersive_vr_is_supported(
+    fp_server: LiveServer, gl_page: Page, supported: bool | None, shown: bool
+) -> None:
+    gl_page.goto(f"{fp_server.base_url}/healthz")
+    result = gl_page.evaluate(XR_JS, supported)
+    assert result["shown"] is shown
+    if supported is not None:
+        assert result["calls"][0] == ["supported?", "immersive-vr"]
+    if shown:
+        assert result["calls"][1][:2] == ["request", "immersive-vr"]
+        assert result["sessions"] == 1 and result["text"] == "Exit VR"

@@ -31,6 +31,7 @@ export class ParticipantEyes {
       this.wrap.hidden = false; // sized before the view measures its container
       this.view = new FirstPersonView(this.canvas, { container: this.wrap, fovDegrees: this.fovDegrees, rememberSeen: this.rememberSeen });
       window.__fpvScene = () => ({ drawn: this.view.drawn(), eyes: this.view.eyes(), frames: this.view.frames });
+      window.__fpvView = this.view; // tests and screenshots
     }
     this.on = on;
     this.wrap.hidden = !on;
@@ -56,6 +57,9 @@ export class ParticipantEyes {
 
   destroy() {
     this.view?.destroy();
-    if (window.__fpvScene && this.view) delete window.__fpvScene;
+    if (this.view) {
+      delete window.__fpvScene;
+      delete window.__fpvView;
+    }
   }
 }
