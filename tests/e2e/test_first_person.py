@@ -41,7 +41,7 @@ slug = "e2efp"
 title = "First-person browser test"
 view = "first_person"
 fov_degrees = 120
-horizon = 80
+horizon = 90
 disconnect_grace_s = 60
 consent = "You are taking part in an automated first-person browser test."
 instructions = "Pick tasks with the buttons or walk with the arrow keys."
@@ -98,8 +98,8 @@ FPS_JS = """async (ms) => {
 
 # For the README's pictures: full resolution for this one frame (the dynamic resolution goes
 # back down within a second on this machine).
-SHARP_JS = """(path) => {
-  const v = path ? window.__steakhouse.view : window.__fpvView;
+SHARP_JS = """(participant) => {
+  const v = participant ? window.__steakhouse.view : window.__fpvView;
   v.ratio = 1; v.renderer.setPixelRatio(1); v.resize(); v.flush();
 }"""
 
@@ -200,12 +200,12 @@ def test_participant_plays_first_person_to_the_questionnaire(
     page.evaluate(RECORD_JS)
     # Frame rate while the trial runs at 5 Hz, once the dynamic resolution has settled (it
     # starts at full resolution and adjusts once a second).
-    page.wait_for_timeout(2500)
-    fps = page.evaluate(FPS_JS, 3000)
+    page.wait_for_timeout(3000)
+    fps = page.evaluate(FPS_JS, 4000)
     fps["pixel_ratio"] = page.evaluate("() => window.__steakhouse.view.ratio")
     print(f"first-person frame rate: {fps}")
     (shots / "fpv-fps.txt").write_text(f"{fps}\n", encoding="utf-8")
-    assert fps["ticks"] >= 10, fps  # the game really ran meanwhile (5 Hz for 3 s)
+    assert fps["ticks"] >= 15, fps  # the game really ran meanwhile (5 Hz for 4 s)
     assert fps["rendered_fps"] >= MIN_FPS, fps
     # Enter VR is offered only where immersive VR is supported: not in headless Chromium.
     expect(page.get_by_test_id("enter-vr")).to_be_hidden()
@@ -214,7 +214,7 @@ def test_participant_plays_first_person_to_the_questionnaire(
     def picture(frame: dict[str, Any]) -> None:
         if not shot and frame["robot"] and frame["status"] == "running":
             shot.append(frame["tick"])
-            page.evaluate(SHARP_JS, "__steakhouse.view")
+            page.evaluate(SHARP_JS, True)
             page.screenshot(path=str(shots / "first-person.png"))
 
     real = play_trial_by_clicking(page, timeout_s=120, during=picture)
@@ -232,6 +232,8 @@ def test_participant_plays_first_person_to_the_questionnaire(
 
     # The researcher replays the trial through the participant's eyes.
     admin = page.context.new_page()
+    admin_errors: list[str] = []
+    admin.on("pageerror", lambda exc: admin_errors.append(str(exc)))
     admin.set_viewport_size({"width": 1280, "height": 860})
     admin.goto(f"{server.base_url}/admin")
     admin.get_by_test_id("admin-token").fill(server.admin_token)
@@ -255,17 +257,21 @@ def test_participant_plays_first_person_to_the_questionnaire(
         scene = admin.evaluate("() => window.__fpvScene()")
         fov = {tuple(p) for p in row["fov"]}
         robots = [d["pos"] for d in scene["drawn"] if d["kind"] == "robot"]
-        assert robots == ([row["state"]["agents"][1]["pos"]] if row["robot_in_fov"] else []), step
+        replay = admin.evaluate("() => window.__steakhouse.replay")
+        assert replay["index"] == step and replay["tick"] == row["tick"], (step, replay, admin_errors)
+        want = [row["state"]["agents"][1]["pos"]] if row["robot_in_fov"] else []
+        assert robots == want, (step, row["tick"], scene["eyes"], admin_errors)
         assert all(tuple(d["pos"]) in fov for d in scene["drawn"]), step
         assert {tuple(d["pos"]) for d in scene["drawn"] if d["kind"] == "tile"} == fov, step
         assert scene["eyes"]["pos"] == row["state"]["agents"][0]["pos"]
     admin.get_by_test_id("replay-scrubber").fill(str(in_view[len(in_view) // 2]))
     admin.evaluate("() => window.scrollTo(0, 0)")
-    admin.evaluate(SHARP_JS, None)
+    admin.evaluate(SHARP_JS, False)
     admin.screenshot(path=str(shots / "replay-eyes.png"))
     admin.get_by_test_id("replay-eyes").click()
     expect(admin.get_by_test_id("replay-canvas")).to_be_visible()
     assert admin.evaluate("() => window.__steakhouse.replay.eyes") is False
+    assert admin_errors == []
 
 
 def _events(server: LiveServer, trial_id: str) -> list[dict[str, Any]]:

@@ -21,8 +21,8 @@ const FOG_FAR = 13;
 // Dynamic resolution: software WebGL (no GPU, a loaded machine) is fill-rate bound, so the
 // view draws fewer pixels, scaled up by the browser, while frames come slower than LOW_FPS, and
 // more again above HIGH_FPS; checked once a second, between MIN_RATIO and the screen's ratio.
-const LOW_FPS = 40;
-const HIGH_FPS = 56;
+const LOW_FPS = 45;
+const HIGH_FPS = 57;
 const MIN_RATIO = 0.3;
 const MAX_RATIO = 1.5;
 
@@ -93,7 +93,6 @@ export class FirstPersonView {
     this.memory = new Map(); // key -> last seen cell (rememberSeen only)
     this.scene = null;
     this.drawnList = [];
-    this.pose = null; // {pos: [wx, wz], yaw} now drawn
     this.anim = null; // {from: {camera, robot}, start, duration}
     this.target = null; // {camera: {pos, yaw}, robot: {pos, yaw} | null}
     this.frames = 0; // frames rendered, for the frame-rate check
@@ -220,7 +219,6 @@ export class FirstPersonView {
         this.camera.position.set(0, EYE_HEIGHT, 0);
         this.camera.rotation.set(PITCH, 0, 0);
       }
-      this.pose = camera;
     }
     if (robot) {
       this.robot.position.set(robot.pos[0], 0, robot.pos[1]);
@@ -259,9 +257,14 @@ export class FirstPersonView {
     return this.drawnList.map((d) => ({ ...d, pos: [...d.pos] }));
   }
 
-  /** The eyes as drawn now: tile position (fractional while easing), yaw and horizontal FOV. */
+  /**
+   * The eyes of the last scene: tile position and yaw the camera stands at (or is easing to,
+   * `easing` true meanwhile), horizontal FOV and eye height.
+   */
   eyes() {
-    return this.pose ? { pos: [this.pose.pos[0] - 0.5, this.pose.pos[1] - 0.5], yaw: this.pose.yaw, hfov: Math.min(this.fovDegrees, MAX_CAMERA_HFOV), height: EYE_HEIGHT, counter: COUNTER_HEIGHT } : null;
+    const to = this.target?.camera;
+    if (!to) return null;
+    return { pos: [to.pos[0] - 0.5, to.pos[1] - 0.5], yaw: to.yaw, easing: Boolean(this.anim), hfov: Math.min(this.fovDegrees, MAX_CAMERA_HFOV), height: EYE_HEIGHT, counter: COUNTER_HEIGHT };
   }
 
   /** Enter immersive VR with a session from navigator.xr (render/xr.js). */
