@@ -60,6 +60,7 @@ preset = "none"
 code = "TOUCH-DONE"
 """
 FIT_FP_STUDY = FIT_STUDY.replace('slug = "fit"', 'slug = "fitfp"\nview = "first_person"')
+DESKTOP_ONLY_STUDY = FIT_STUDY.replace('slug = "fit"', 'slug = "desk"') + "[requirements]\ndesktop_only = true\n"
 # Two conditions: a balanced Latin square of two orders, so who takes which order shows.
 SLOTS_STUDY = """
 slug = "slots"
@@ -115,7 +116,13 @@ def screens_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveSer
     root = tmp_path_factory.mktemp("screens")
     studies = root / "studies"
     studies.mkdir()
-    for slug, text in (("fit", FIT_STUDY), ("fitfp", FIT_FP_STUDY), ("touch", TOUCH_STUDY), ("slots", SLOTS_STUDY)):
+    for slug, text in (
+        ("fit", FIT_STUDY),
+        ("fitfp", FIT_FP_STUDY),
+        ("touch", TOUCH_STUDY),
+        ("slots", SLOTS_STUDY),
+        ("desk", DESKTOP_ONLY_STUDY),
+    ):
         (studies / f"{slug}.toml").write_text(text, encoding="utf-8")
     with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
         yield server
@@ -463,3 +470,27 @@ def test_slow_connection_is_screened_out_without_taking_a_slot(
     assert slow["check_ua_family"] == "Chrome Headless" and slow["check_window_width"] == "1280"
     assert rows[next_pid]["check_result"] == "passed" and float(rows[next_pid]["check_rtt_ms"]) < 150
     assert next(s for s in studies if s["slug"] == "slots")["screened_out"] >= 1
+
+
+def test_desktop_only_study_turns_a_phone_away_politely_before_consent(
+    browser: Browser, screens_server: LiveServer, shots: Path
+) -> None:
+    phone = _context(browser, PHONE)
+    try:
+        page = _page(phone)
+        page.goto(f"{screens_server.base_url}/study/desk?PROLIFIC_PID=desk-{secrets.token_hex(4)}")
+        reason = page.get_by_test_id("check-reason-device")
+        expect(reason).to_contain_text("laptop or desktop", timeout=20_000)
+        expect(page.get_by_test_id("consent-accept")).to_have_count(0)
+        expect(page.get_by_test_id("check-retry")).to_have_count(0)  # nothing to fix on a phone
+        assert page.evaluate("document.scrollingElement.scrollWidth <= innerWidth")
+        page.screenshot(path=str(shots / "check-desktop-only-phone.png"))
+    finally:
+        phone.close()
+    desktop = _context(browser, DESKTOP)
+    try:
+        page = _page(desktop)
+        page.goto(f"{screens_server.base_url}/study/desk?PROLIFIC_PID=desk-{secrets.token_hex(4)}")
+        expect(page.get_by_test_id("consent-accept")).to_be_visible()
+    finally:
+        desktop.close()

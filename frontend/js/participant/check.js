@@ -105,7 +105,9 @@ function checkingCard(requirements) {
 }
 
 function failedCard(result, onRetry) {
-  const retry = h("button", { class: "primary", testid: "check-retry", onclick: onRetry }, "Check again");
+  // A phone on a desktop-only study: nothing to fix on this device, so no "check again".
+  const deviceOnly = result.reasons.every((r) => r.code === "device");
+  const retry = deviceOnly ? null : h("button", { class: "primary", testid: "check-retry", onclick: onRetry }, "Check again");
   const figures = [
     `window ${result.window_width} × ${result.window_height}`,
     result.rtt_ms === null ? "no connection measured" : `round trip ${Math.round(result.rtt_ms)} ms`,
@@ -113,16 +115,16 @@ function failedCard(result, onRetry) {
   ].join(" · ");
   const section = h(
     "section",
-    { class: "card check failed", testid: "check-failed", role: "alert" },
-    h("h1", {}, "Your browser is not ready for this study yet"),
-    h("p", {}, "Nothing has started, and no place in the study was used. Please fix what is listed below, then check again."),
+    { class: "card check failed", testid: "check-failed", role: "alert", tabindex: "-1" },
+    h("h1", {}, deviceOnly ? "This study is for computers" : "Your browser is not ready for this study yet"),
+    h("p", {}, deviceOnly ? "Thank you for your interest. Nothing has started, and no place in the study was used." : "Nothing has started, and no place in the study was used. Please fix what is listed below, then check again."),
     h(
       "ul",
       { class: "check-reasons" },
       result.reasons.map((r) => h("li", { dataset: { code: r.code }, testid: `check-reason-${r.code}` }, h("p", { class: "reason" }, r.message), h("p", { class: "fix" }, h("strong", {}, "How to fix it: "), r.fix))),
     ),
     h("p", { class: "muted figures" }, `Measured: ${figures}.`),
-    h("div", { class: "actions" }, retry),
+    retry ? h("div", { class: "actions" }, retry) : null,
     h("p", { class: "muted" }, "If you cannot fix it, please return the study on the recruitment platform so your place goes to someone else."),
   );
   return { section, retry };
@@ -141,7 +143,7 @@ export async function runCheck(ctx, requirements, post) {
     await new Promise((resolve) => {
       const { section, retry } = failedCard(result, resolve);
       mount(ctx.app, section);
-      retry.focus();
+      (retry ?? section).focus();
     });
   }
 }
