@@ -14,7 +14,7 @@ import httpx
 from websockets.asyncio.client import connect
 
 from tests.utils.participants import assert_blind
-from tests.utils.server import LiveServer
+from tests.utils.server import REPO, LiveServer
 
 SLOW = [380.0, 410.0, 395.0, 420.0, 405.0, 399.0, 401.0, 430.0, 390.0, 401.0]
 FAST = [3.0, 2.5, 4.0, 3.1, 2.9, 3.3, 2.7, 3.0, 3.2, 2.8]
@@ -168,3 +168,29 @@ def test_check_socket_answers_pings_with_their_seq_and_refuses_anything_else(liv
     assert replies[:2] == [{"type": "pong", "seq": 1}, {"type": "pong", "seq": 2}]
     assert [r["type"] for r in replies[2:]] == ["error"] * 3
     assert [r["code"] for r in replies[2:]] == ["bad_json", "bad_type", "too_long"]
+
+
+def test_switching_the_check_off_lets_a_screened_out_participant_enter(live: LiveServer) -> None:
+    demo = (REPO / "studies" / "demo.toml").read_text(encoding="utf-8")
+    with live.client() as http:
+        body = {"external_ids": {"participant": "gate"}, "window_width": 1280, "window_height": 720}
+        out = http.post("/api/studies/demo/checks", json={**body, "rtt_ms": SLOW})
+        assert out.status_code == 200 and out.json()["passed"] is False
+        entry = {"external_ids": {"participant": "gate"}}
+        assert http.post("/api/studies/demo/participants", json=entry).status_code == 409
+        rows = http.get("/api/admin/studies/demo/participants", headers=live.admin_headers).json()
+        screened = next(p for p in rows if p["external_ids"] == {"participant": "gate"})
+        assert screened["status"] == "screened_out"
+        off = demo + "\n[requirements]\ncheck = false\n"
+        assert http.put("/api/admin/studies/demo", headers=live.admin_headers, json={"toml": off}).status_code == 200
+        requirements = http.get("/api/studies/demo").json()["requirements"]
+        assert requirements["check"] is False
+        entered = http.post("/api/studies/demo/participants", json=entry)
+        assert entered.status_code == 201, entered.text
+        assert entered.json()["participant_id"] == screened["participant_id"]
+        assert len(entered.json()["trials"]) == 3
+        # With the check off, a slow connection passes whatever the figures.
+        slow = http.post(
+            "/api/studies/demo/checks", json={**body, "external_ids": {"participant": "late"}, "rtt_ms": SLOW}
+        )
+        assert slow.json()["passed"] is True and slow.json()["entry"]["trials"]

@@ -125,12 +125,13 @@ def enroll(
     existing = participant_store.get_by_external_key(session, study_id=study.id, external_key=key)
     if existing is not None and not _screened_out(existing):
         return _resume(session, existing, check)
-    if _screened_out(existing) and check is None:
+    # Turned away by the check, and the study still checks: only a passed check lets them in.
+    if _screened_out(existing) and check is None and _checks(session, study):
         raise ScreenedOut(existing.check_reason if existing else None)
     existing = _locked_lookup(session, study=study, key=key)
     if existing is not None and not _screened_out(existing):  # a simultaneous entry got here first
         return _resume(session, existing, check)
-    if existing is not None and check is None:
+    if existing is not None and check is None and _checks(session, study):
         session.rollback()
         raise ScreenedOut(existing.check_reason)
     participant = _assign(
@@ -184,6 +185,12 @@ def _new_participant(
         order_index=order[0] if order else None,
         order_key=order[1] if order else None,
     )
+
+
+def _checks(session: Session, study: Study) -> bool:
+    """The study's current config asks for the browser check (it may have been switched off
+    since someone was screened out; then they enter like anyone else)."""
+    return config_of(_version(session, study)).requirements.check
 
 
 def _version(session: Session, study: Study) -> StudyVersion:
