@@ -87,6 +87,7 @@ class LocalCluster:
         admin_token: str | None = None,
         serve_args: Sequence[str] = (),
         env: Mapping[str, str] | None = None,
+        proxy: bool = True,
     ) -> None:
         if instances < 1:
             raise ValueError("a cluster needs at least one instance")
@@ -98,9 +99,13 @@ class LocalCluster:
         names = [f"node{i}" for i in range(1, instances + 1)]
         self.instances = {name: Instance(name, free_port(), self.workdir / f"{name}.log") for name in names}
         self.proxy: subprocess.Popen[bytes] | None = None
+        self.with_proxy = proxy
 
     @property
     def base_url(self) -> str:
+        """The proxy's URL (the only instance's, without a proxy)."""
+        if not self.with_proxy:
+            return next(iter(self.instances.values())).url
         return f"http://127.0.0.1:{self.proxy_port}"
 
     # -- instances -----------------------------------------------------------------------------
@@ -159,7 +164,8 @@ class LocalCluster:
         self.start_instance(names[0])  # migrates the database; the others find it ready
         for name in names[1:]:
             self.start_instance(name)
-        self.start_proxy()
+        if self.with_proxy:
+            self.start_proxy()
 
     def start_proxy(self, *, timeout: float = 30.0) -> None:
         config = self.workdir / "haproxy.cfg"
