@@ -11,6 +11,7 @@ README's come from there).
 
 from __future__ import annotations
 
+import base64
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
@@ -97,11 +98,17 @@ FPS_JS = """async (ms) => {
 }"""
 
 # For the README's pictures: full resolution for this one frame (the dynamic resolution goes
-# back down within a second on this machine).
+# back down within a second on this machine), read back in the same JavaScript turn as it is
+# drawn, so the picture is of this frame (a page screenshot may catch the next one).
 SHARP_JS = """(participant) => {
   const v = participant ? window.__steakhouse.view : window.__fpvView;
   v.ratio = 1; v.renderer.setPixelRatio(1); v.resize(); v.flush();
+  return v.canvas.toDataURL("image/png");
 }"""
+
+
+def save_png(data_url: str, path: Path) -> None:
+    path.write_bytes(base64.b64decode(data_url.split(",", 1)[1]))
 
 
 @pytest.fixture(scope="module")
@@ -181,14 +188,17 @@ def test_participant_plays_first_person_to_the_questionnaire(
     wait_for_game(page, min_tick=1)
     page.wait_for_function("() => typeof window.__fpvScene === 'function'")
     page.evaluate(RECORD_JS)
-    # Keys: turn and walk; the frame's facing follows the arrow keys.
-    facings = []
+    # Keys: turn and walk; the frame's facing follows the arrow keys. (A key pressed while the
+    # page thinks frames are late is refused by design, so a press may be repeated.)
     for key, facing in (("ArrowLeft", [-1, 0]), ("ArrowDown", [0, 1]), ("ArrowRight", [1, 0]), ("ArrowUp", [0, -1])):
-        tick = page.evaluate("() => window.__steakhouse.lastFrame.tick")
-        page.get_by_test_id("game-canvas").press(key)
-        page.wait_for_function(f"() => window.__steakhouse.lastFrame.tick >= {tick + 3}")
-        facings.append((page.evaluate("() => window.__steakhouse.lastFrame.human.facing"), facing))
-    assert all(got == want for got, want in facings), facings
+        for _ in range(3):
+            tick = page.evaluate("() => window.__steakhouse.lastFrame.tick")
+            page.get_by_test_id("game-canvas").press(key)
+            page.wait_for_function(f"() => window.__steakhouse.lastFrame.tick >= {tick + 3}")
+            if page.evaluate("() => window.__steakhouse.lastFrame.human.facing") == facing:
+                break
+        else:
+            raise AssertionError(f"{key} never turned the human to {facing}")
     practice = play_trial_by_clicking(page, timeout_s=120)
     assert practice.clicks
     record = page.evaluate("() => window.__steakhouse.view.__record")
@@ -214,7 +224,7 @@ def test_participant_plays_first_person_to_the_questionnaire(
     def picture(frame: dict[str, Any]) -> None:
         if not shot and frame["robot"] and frame["status"] == "running":
             shot.append(frame["tick"])
-            page.evaluate(SHARP_JS, True)
+            save_png(page.evaluate(SHARP_JS, True), shots / "first-person-canvas.png")
             page.screenshot(path=str(shots / "first-person.png"))
 
     real = play_trial_by_clicking(page, timeout_s=120, during=picture)
@@ -266,7 +276,7 @@ def test_participant_plays_first_person_to_the_questionnaire(
         assert scene["eyes"]["pos"] == row["state"]["agents"][0]["pos"]
     admin.get_by_test_id("replay-scrubber").fill(str(in_view[len(in_view) // 2]))
     admin.evaluate("() => window.scrollTo(0, 0)")
-    admin.evaluate(SHARP_JS, False)
+    save_png(admin.evaluate(SHARP_JS, False), shots / "replay-eyes-canvas.png")
     admin.screenshot(path=str(shots / "replay-eyes.png"))
     admin.get_by_test_id("replay-eyes").click()
     expect(admin.get_by_test_id("replay-canvas")).to_be_visible()

@@ -16,6 +16,8 @@ import { COUNTER_HEIGHT, ModelKit, objectModel, robotModel, tileModel } from "./
 const EYE_HEIGHT = 1.45;
 const PITCH = (-26 * Math.PI) / 180; // look down: at eye height the counter in front is below a level gaze
 const MAX_CAMERA_HFOV = 170; // a perspective camera cannot show 180° or more
+const LABEL_NEAR = 2.5; // labels farther than this (tiles) grow, up to LABEL_GROWTH, to stay legible
+const LABEL_GROWTH = 2.4;
 const FOG_NEAR = 5;
 const FOG_FAR = 13;
 // Dynamic resolution: software WebGL (no GPU, a loaded machine) is fill-rate bound, so the
@@ -195,6 +197,28 @@ export class FirstPersonView {
       drawn.push({ kind: "held", name: human.holding, by: "human", pos: [...human.pos], remembered: false });
     }
     this.drawnList = drawn;
+    this.sizeLabels();
+  }
+
+  /** Far labels drawn larger, so a station's name is readable across the kitchen. */
+  sizeLabels() {
+    const eye = this.target?.camera?.pos;
+    if (!eye) return;
+    const at = new THREE.Vector3();
+    const grow = (sprite) => {
+      const size = sprite.userData.labelSize;
+      if (!size) return;
+      sprite.getWorldPosition(at);
+      const f = Math.min(LABEL_GROWTH, Math.max(1, Math.hypot(at.x - eye[0], at.z - eye[1]) / LABEL_NEAR));
+      sprite.scale.set(size[0] * f, size[1] * f, 1);
+    };
+    this.tiles.updateMatrixWorld(true);
+    this.tiles.traverse(grow);
+    if (this.robot.visible) {
+      this.robot.position.set(this.target.robot.pos[0], 0, this.target.robot.pos[1]);
+      this.robot.updateMatrixWorld(true);
+      this.robot.traverse(grow);
+    }
   }
 
   /** Note what `scene` shows as last seen (rememberSeen only; show() does it for each scene). */

@@ -67,6 +67,7 @@ export class ModelKit {
     }
     const sprite = new THREE.Sprite(material);
     sprite.scale.set(width, width / 4, 1);
+    sprite.userData.labelSize = [width, width / 4]; // the view enlarges far labels (first_person.js)
     return sprite;
   }
 
@@ -80,6 +81,7 @@ export class ModelKit {
     }
     const sprite = new THREE.Sprite(material);
     sprite.scale.set(0.7, 0.25, 1);
+    sprite.userData.labelSize = [0.7, 0.25];
     return sprite;
   }
 
