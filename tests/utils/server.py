@@ -19,7 +19,6 @@ from __future__ import annotations
 import os
 import re
 import secrets
-import signal
 import subprocess
 import sys
 import tempfile
@@ -30,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
+from steakhouse.cli.cluster import stop_process
 
 REPO = Path(__file__).resolve().parents[2]
 _RUNNING = re.compile(r"Uvicorn running on (http://\S+)")
@@ -79,17 +79,6 @@ def _wait_for_start(proc: subprocess.Popen[bytes], log_path: Path, timeout: floa
                 pass
         time.sleep(0.05)
     raise TimeoutError(f"steakhouse serve not healthy after {timeout}s:\n" + log_path.read_text(errors="replace"))
-
-
-def _stop(proc: subprocess.Popen[bytes], grace: float = 10.0) -> None:
-    if proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=grace)
 
 
 @contextmanager
@@ -146,4 +135,4 @@ def live_server(
             process=proc,
         )
     finally:
-        _stop(proc)
+        stop_process(proc)

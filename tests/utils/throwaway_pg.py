@@ -15,7 +15,6 @@ import contextlib
 import glob
 import os
 import shutil
-import socket
 import subprocess
 import tempfile
 from collections.abc import Iterator
@@ -24,17 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import psycopg
+from steakhouse.cli.cluster import free_port
 
 
 def postgres_bin() -> Path | None:
     found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=lambda p: int(Path(p).parts[4]))
     return Path(found[-1]).parent if found else None
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @dataclass
@@ -70,7 +64,7 @@ def throwaway_postgres() -> Iterator[ThrowawayPostgres]:
     root = Path(tempfile.mkdtemp(prefix="steakhouse-pg-", dir="/tmp"))
     if os.geteuid() == 0:
         shutil.chown(root, "postgres", "postgres")
-    pg = ThrowawayPostgres(bin_dir, root, _free_port())
+    pg = ThrowawayPostgres(bin_dir, root, free_port())
     try:
         pg._run("initdb", "-D", str(root / "db"), "-U", "postgres", "--auth=trust", "-E", "UTF8")
         pg.start()

@@ -64,6 +64,33 @@ def ensure_postgres_database(url: str) -> None:
             conn.execute(f'CREATE DATABASE "{parsed.database}"')
 
 
+def wait_healthy(url: str, process: subprocess.Popen[bytes], log_path: Path, *, timeout: float) -> None:
+    """Until `url`/healthz answers 200; raises with the process's log if it exits or times out."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"{process.args!r} exited with {process.returncode}:\n{log_path.read_text()}")
+        try:
+            if httpx.get(f"{url}/healthz", timeout=2.0).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.1)
+    raise TimeoutError(f"{url} not healthy after {timeout}s:\n{log_path.read_text()}")
+
+
+def stop_process(process: subprocess.Popen[bytes], grace: float = 10.0) -> None:
+    """SIGTERM, then SIGKILL after `grace` seconds."""
+    if process.poll() is not None:
+        return
+    process.send_signal(signal.SIGTERM)
+    try:
+        process.wait(timeout=grace)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=grace)
+
+
 @dataclass
 class Instance:
     name: str
@@ -122,33 +149,13 @@ class LocalCluster:
         env = {**os.environ, "PYTHONUNBUFFERED": "1", "STEAKHOUSE_ADMIN_TOKEN": self.admin_token, **self.env}
         with node.log_path.open("ab") as log:
             node.process = subprocess.Popen(args, cwd=REPO_ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
-        self._wait_healthy(node, timeout)
-
-    def _wait_healthy(self, node: Instance, timeout: float) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            assert node.process is not None
-            if node.process.poll() is not None:
-                raise RuntimeError(f"{node.name} exited with {node.process.returncode}:\n{node.log_path.read_text()}")
-            try:
-                if httpx.get(f"{node.url}/healthz", timeout=2.0).status_code == 200:
-                    return
-            except httpx.TransportError:
-                pass
-            time.sleep(0.1)
-        raise TimeoutError(f"{node.name} not healthy after {timeout}s:\n{node.log_path.read_text()}")
+        wait_healthy(node.url, node.process, node.log_path, timeout=timeout)
 
     def stop_instance(self, name: str, *, grace: float = 15.0) -> None:
         """A graceful stop (SIGTERM: trials pause, rows are written, leases freed)."""
         process = self.instances[name].process
-        if process is None or process.poll() is not None:
-            return
-        process.send_signal(signal.SIGTERM)
-        try:
-            process.wait(timeout=grace)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=grace)
+        if process is not None:
+            stop_process(process, grace)
 
     def signal_instance(self, name: str, sig: signal.Signals) -> None:
         """SIGKILL (a crash), SIGSTOP / SIGCONT (a frozen process) ..."""
@@ -173,19 +180,10 @@ class LocalCluster:
         config.write_text(
             render_haproxy(HAPROXY_CONFIG.read_text(), bind=f"127.0.0.1:{self.proxy_port}", servers=servers)
         )
-        with (self.workdir / "haproxy.log").open("ab") as log:
+        log_path = self.workdir / "haproxy.log"
+        with log_path.open("ab") as log:
             self.proxy = subprocess.Popen([HAPROXY, "-db", "-f", str(config)], stdout=log, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if self.proxy.poll() is not None:
-                raise RuntimeError(f"haproxy exited:\n{(self.workdir / 'haproxy.log').read_text()}")
-            try:
-                if httpx.get(f"{self.base_url}/healthz", timeout=2.0).status_code == 200:
-                    return
-            except httpx.TransportError:
-                pass
-            time.sleep(0.1)
-        raise TimeoutError("haproxy did not answer")
+        wait_healthy(self.base_url, self.proxy, log_path, timeout=timeout)
 
     def stop(self) -> None:
         if self.proxy is not None and self.proxy.poll() is None:

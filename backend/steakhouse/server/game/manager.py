@@ -12,6 +12,11 @@ reconnecting with the same token resumes at the same tick, the pause is recorded
 row and in the resume point. Past the window the trial is abandoned, its data kept. After a
 crash, trials left 'running' become 'paused' at startup and resume from their stored state
 (checked by replaying the stored events) when the participant reconnects.
+
+Several instances (store/leases.py): a trial is loaded only under this instance's lease; a
+socket for a trial another live instance runs is closed with 4503 (try again), and so is one
+that needs the database while it is unreachable. Once a second, a sweep finds unfinished trials
+that no instance runs (their instance stopped or died) and gives them grace timers here.
 """
 
 from __future__ import annotations
@@ -57,6 +62,7 @@ log = logging.getLogger(__name__)
 
 REPLACED = "a newer connection took over this trial"
 SWEEP_INTERVAL_S = 1.0
+DB_UNAVAILABLE = "the database is briefly unavailable; retrying"
 
 
 def tune_for_latency() -> None:
@@ -188,7 +194,7 @@ class TrialManager:
                 return
             except DBAPIError as exc:
                 log.warning("trial %s: socket refused, database unavailable: %s", trial_id, exc)
-                await refuse(conn, "database_unavailable", "the database is briefly unavailable; retrying", CLOSE_RETRY)
+                await refuse(conn, "database_unavailable", DB_UNAVAILABLE, CLOSE_RETRY)
                 return
             try:
                 await receive_loop(websocket, conn, self._participant_input(conn, live))
@@ -305,7 +311,11 @@ class TrialManager:
             if not token or not token_matches(token, self.app_state.admin_token_hash):
                 await refuse(conn, "unauthorized", "admin token required (?token=)", CLOSE_UNAUTHORIZED)
                 return
-            exists = await asyncio.to_thread(self.storage.trial_status, trial_id)
+            try:
+                exists = await asyncio.to_thread(self.storage.trial_status, trial_id)
+            except DBAPIError:
+                await refuse(conn, "database_unavailable", DB_UNAVAILABLE, CLOSE_RETRY)
+                return
             if exists is None:
                 await refuse(conn, "not_found", "no such trial", CLOSE_NOT_FOUND)
                 return
