@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import pytest
 from steakhouse.agents.context import kitchen
-from steakhouse.agents.human_model import GreedyHuman, choose_subtask
+from steakhouse.agents.human_model import GreedyHuman, choose_subtask, subtask_options
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain import subtasks, tiles
 from steakhouse.domain.layout import resolve_layout
@@ -78,7 +78,7 @@ def hidden_robot_world(robot_holding: str | None) -> WorldState:
 
 
 def test_the_human_acts_on_its_kb_not_on_the_world() -> None:
-    human = GreedyHuman(K)
+    human = GreedyHuman(K, tie_break="fixed")
     s = hidden_robot_world(tiles.MEAT)
     mind = human.observe(human.initial(initial_state(PRACTICE)), s, ())
     assert not K.knowledge.in_view(s, K.knowledge.vars[-1])
@@ -89,7 +89,7 @@ def test_the_human_acts_on_its_kb_not_on_the_world() -> None:
 
 
 def test_perfect_perception_sees_everything_at_once() -> None:
-    human = GreedyHuman(K, perfect_perception=True)
+    human = GreedyHuman(K, perfect_perception=True, tie_break="fixed")
     s = hidden_robot_world(tiles.MEAT)
     mind = human.observe(human.initial(initial_state(PRACTICE)), s, ())
     assert mind.kb.values == K.knowledge.statuses(s)
@@ -114,3 +114,76 @@ def test_a_perfectly_perceiving_human_has_no_kb_gap(seed: int) -> None:
     limited = run_episode(K, robot, seed)
     assert perfect.completed and perfect.kb_gap_mean == 0 and perfect.kb_gap_max == 0
     assert limited.completed and limited.kb_gap_max >= 1
+
+
+# --- ties among equally valuable subtasks (paper Sec. II) ----------------------------------------
+
+
+def test_equally_valuable_subtasks_are_one_tier() -> None:
+    everything_missing = kb("empty", "empty", "empty")
+    assert subtask_options(K, everything_missing, None, "nothing", None) == ("pickup_meat", "pickup_onion", "pickup_plate")
+    assert subtask_options(K, everything_missing, None, tiles.MEAT, None) == ("pickup_onion", "pickup_plate")
+    assert subtask_options(K, kb("cooking", "onion:0", "dirty:0"), None, "nothing", None) == ("chop_onion", "wash_plate")
+    # Carrying something leaves one option; so does continuing a chop.
+    assert subtask_options(K, everything_missing, tiles.ONION, "nothing", None) == ("place_onion",)
+    assert subtask_options(K, kb("empty", "onion:1", "empty"), None, "nothing", "chop_onion") == ("chop_onion",)
+
+
+def test_random_tie_break_is_seeded_and_covers_the_tier() -> None:
+    values = kb("empty", "empty", "empty")
+    picks = {choose_subtask(K, values, None, "nothing", None, make_rng(s, "human", 0)) for s in range(40)}
+    assert picks == {"pickup_meat", "pickup_onion", "pickup_plate"}
+    again = [choose_subtask(K, values, None, "nothing", None, make_rng(7, "human", t)) for t in (3, 3)]
+    assert again[0] == again[1]
+    # The fixed order (rng None) is the rules' first option.
+    assert choose_subtask(K, values, None, "nothing", None) == "pickup_meat"
+
+
+def test_a_choice_among_equals_is_kept_while_it_stays_among_them() -> None:
+    values = kb("empty", "empty", "empty")
+    for seed in range(10):
+        assert choose_subtask(K, values, None, "nothing", "pickup_plate", make_rng(seed, "human", 0)) == "pickup_plate"
+
+
+def test_unknown_tie_break_is_refused() -> None:
+    with pytest.raises(ValueError, match="tie_break"):
+        GreedyHuman(K, tie_break="alphabetical")
+
+
+# --- interruptions (paper Sec. VII-A) ------------------------------------------------------------
+
+
+def test_changing_an_unfinished_subtask_is_an_interruption() -> None:
+    """The human walks for meat; it then sees the robot holding meat (its KB changes) and turns to
+    an onion: an interruption. Finishing a subtask and starting the next is not one."""
+    human = GreedyHuman(K, tie_break="fixed")
+    s = initial_state(PRACTICE)
+    mind = human.initial(s)
+    _, mind = human.act(mind, s, make_rng(0, "human", 0))
+    assert mind.subtask == "pickup_meat" and not mind.interrupted
+    _, mind = human.act(mind, s, make_rng(0, "human", 1))
+    assert not mind.interrupted  # same subtask, still going
+    robot_var = len(K.knowledge.vars) - 1
+    told = replace(mind, kb=replace(mind.kb, values=(*mind.kb.values[:robot_var], tiles.MEAT)))
+    _, after = human.act(told, s, make_rng(0, "human", 2))
+    assert after.subtask == "pickup_onion" and after.interrupted
+    # Its hands changed (it got the meat): the pickup is finished, the next subtask no interruption.
+    with_meat = replace(s, agents=(replace(s.human, holding=tiles.MEAT), s.robot))
+    assert human.finished(told, with_meat)
+    _, after = human.act(told, with_meat, make_rng(0, "human", 2))
+    assert after.subtask == "place_meat" and not after.interrupted
+
+
+def test_chopping_is_finished_by_the_last_chop_not_by_someone_else() -> None:
+    human = GreedyHuman(K, tie_break="fixed")
+    s = initial_state(PRACTICE)
+    base = human.initial(s)
+    garnish = replace(base.kb, values=("empty", "garnish", "empty", "nothing"))
+    onion = replace(base.kb, values=("empty", "onion:1", "empty", "nothing"))
+    chopping = replace(base, subtask="chop_onion", interacted=True)
+    assert human.finished(replace(chopping, kb=garnish), s)  # its own last chop
+    assert not human.finished(replace(chopping, kb=onion), s)  # one chop of several
+    walking = replace(base, subtask="chop_onion", interacted=False)
+    assert not human.finished(replace(walking, kb=garnish), s)  # someone else chopped it
+    _, after = human.act(replace(walking, kb=garnish), s, make_rng(0, "human", 0))
+    assert after.interrupted and after.subtask == "pickup_meat"

@@ -201,6 +201,7 @@ def test_budget_ms_from_config_uses_the_callers_clock() -> None:
         ({"fov_degrees": 400}, "fov_degrees"),
         ({"belief_threshold": 1.0}, "belief_threshold"),
         ({"budget_ms": -5}, "budget_ms"),
+        ({"q_estimate": "median"}, "q_estimate"),
         ({"rewards": {"delivr": 100}}, "delivr"),
         ({"rewards": {"deliver": "lots"}}, "deliver"),
     ],
@@ -327,3 +328,70 @@ def test_baseline_kb_is_the_world_fov_aware_lags() -> None:
         assert base.info["model_kb_gap"] == 0, tick
     assert gaps == [2, 2, 0]
     assert memories["fov_aware"].kb.values == K.knowledge.statuses(state)
+
+
+# --- the abstract value sees the rolled-out KB ----------------------------------------------------
+
+# The human carries meat to the empty grill (8,3); an onion waits on the board, the sink is empty and
+# the robot holds a dirty plate. Knowing that plate, the human's next choice is to chop; believing
+# the robot's hands empty, it fetches a second plate nobody needs.
+CARRYING_MEAT = world(
+    AgentState((5, 3), (1, 0), tiles.MEAT), AgentState((3, 2), (0, -1), tiles.DIRTY_PLATE), board=0
+)
+
+
+def kb_with_robot(robot_holding: str) -> tuple[str, ...]:
+    values = K.knowledge.statuses(CARRYING_MEAT)
+    return (*values[:-1], robot_holding)
+
+
+def test_the_next_choice_is_made_on_the_kb() -> None:
+    valuer = planner("fov_aware").valuer
+    informed = valuer.next_choice(kb_with_robot(tiles.DIRTY_PLATE), tiles.MEAT, "place_meat")
+    stale = valuer.next_choice(kb_with_robot("nothing"), tiles.MEAT, "place_meat")
+    # Its own load is in its KB (the grill is no longer empty), so neither fetches meat.
+    assert informed == ("chop_onion",)
+    assert stale == ("pickup_plate",)
+
+
+def test_a_stale_kb_costs_a_redundant_trip_in_the_value() -> None:
+    valuer = planner("fov_aware", abstract_depth=8).valuer
+    informed = valuer.value(CARRYING_MEAT, "place_meat", ("chop_onion",))
+    stale = valuer.value(CARRYING_MEAT, "place_meat", ("pickup_plate",))
+    world_only = valuer.value(CARRYING_MEAT, "place_meat")
+    assert stale < informed
+    assert world_only == informed  # with the KB matching the world the human chooses the same
+
+
+def test_tied_next_choices_are_averaged() -> None:
+    valuer = planner("fov_aware", abstract_depth=8).valuer
+    a = valuer.value(CARRYING_MEAT, "place_meat", ("chop_onion",))
+    b = valuer.value(CARRYING_MEAT, "place_meat", ("pickup_plate",))
+    both = valuer.value(CARRYING_MEAT, "place_meat", ("chop_onion", "pickup_plate"))
+    assert min(a, b) <= both <= max(a, b)
+
+
+def test_the_baseline_values_the_world() -> None:
+    # Its modelled human perceives everything: no KB-derived next choice enters its values.
+    base = planner("baseline")
+    memory = base.initial_memory(CARRYING_MEAT)
+    base.decide(CARRYING_MEAT, memory, (), make_rng(0, "robot", 5))
+    assert all(key[-1] is None for key in base.valuer.cache)
+
+
+@pytest.mark.parametrize("estimate", ["mean", "max"])
+def test_both_q_estimates_decide(estimate: str) -> None:
+    p = planner("fov_aware", q_estimate=estimate, n_rollouts=3)
+    d = p.decide(CARRYING_MEAT, p.initial_memory(CARRYING_MEAT), (), make_rng(0, "robot", 5))
+    assert d.info["rounds"] == 3 and d.action in ACTIONS
+    assert all(np.isfinite(v) for v in d.info["q"].values())
+
+
+def test_mean_q_is_the_average_of_the_rounds() -> None:
+    """max >= mean for every action, equal when there is one round."""
+    qs = {}
+    for estimate in ("mean", "max"):
+        p = planner("fov_aware", q_estimate=estimate, n_rollouts=3)
+        qs[estimate] = p.decide(CARRYING_MEAT, p.initial_memory(CARRYING_MEAT), (), make_rng(0, "robot", 5)).info["q"]
+    assert all(qs["max"][a] >= qs["mean"][a] - 1e-3 for a in qs["mean"])
+    assert any(qs["max"][a] > qs["mean"][a] + 1e-3 for a in qs["mean"])

@@ -12,3 +12,11 @@ def make_rng(seed: int, stream: str = "episode", tick: int = 0) -> np.random.Gen
     if seed < 0:
         raise ValueError(f"seed must be non-negative, got {seed}")
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, STREAMS[stream], tick])))
+
+
+def derived_rng(seed: int) -> np.random.Generator:
+    """A generator from a seed drawn off another stream's generator (e.g. one per planner round,
+    shared by the trajectories that must see the same random numbers)."""
+    if seed < 0:
+        raise ValueError(f"seed must be non-negative, got {seed}")
+    return np.random.Generator(np.random.PCG64(seed))

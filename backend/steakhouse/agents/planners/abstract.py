@@ -1,12 +1,13 @@
 """Abstract states and their heuristic value (Stages 2-3 of the paper's planner).
 
 A reached state s' is reduced to an abstract state: station statuses, orders left, what each
-agent holds, and the human's current subtask; the human's KB is assumed to align with the world
-from then on. Its value is a look-ahead over subtask completions: each agent in turn completes a
-subtask (the human: its current one first, then the greedy rule with full knowledge; the robot:
-the best first subtask found by trying each feasible one, then the greedy rule). The cost of a
-step is the fewest timesteps for the agent doing it (precomputed distances) and progress earns
-the configured rewards, discounted per timestep:
+agent holds, the human's current subtask, and the subtask the human will choose next on the KB it
+has at s' (`human_next`, see `next_choice`). Its value is a look-ahead over subtask completions:
+each agent in turn completes a subtask (the human: its current one, then — once its hands are
+empty again — `human_next`, then the greedy rule with full knowledge; the robot: the best first
+subtask found by trying each feasible one, then the greedy rule). The cost of a step is the fewest
+timesteps for the agent doing it (precomputed distances) and progress earns the configured
+rewards, discounted per timestep:
 
     V(s') = Σ_k (γ^{t_k} R_k - c · C_k),   t_k = time the k-th subtask completes, C_k its cost,
 
@@ -14,10 +15,22 @@ over the completions within `abstract_horizon` timesteps (at most `abstract_dept
 fixed time window keeps values comparable between states (a window of k completions would make
 a state that spends one on setting a plate down look better).
 
-A human subtask made redundant by a stale KB (fetching meat for a grill the robot has filled)
-costs its trip and ends with the object set on a counter: that is where informing the human pays.
+The KB enters as in the paper (Sec. V-A/B: each rolled-out state is abstracted "with a KB not
+seen before"; the KB aligns with the world once the human's subtask is known) and as in the
+original code (the human's new subtask after completing the old one is chosen with the KB): the
+human's next free choice is the greedy rule on the rolled-out KB, updated only by what the human
+itself does on the way (its own loads, chops and pickups), and the value is the mean over the
+rule's equally valuable options (the human picks among them at random); after that choice the KB
+is taken to match the world. A choice made on a stale KB can be a redundant trip (meat for a grill the robot
+has filled, a plate while the robot carries one), which costs its path and ends with the object
+set on a counter: that is where having informed the human pays, and where a robot that shows the
+human what it did gains in its own value. The baseline's modelled human perceives everything, so
+its `human_next` is None and its values are those of the world (it picks, on the world, by
+the rule's fixed order).
+
 Positions enter only through the first leg of each agent, so the value is cached by the abstract
-state plus both positions; the cache lives as long as the planner (one per kitchen and config).
+state plus both positions; the KB enters the key only through `human_next` (a few subtask names,
+not the whole KB). The cache lives as long as the planner (one per kitchen and config).
 """
 
 from __future__ import annotations
@@ -25,7 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from steakhouse.agents.context import Kitchen
-from steakhouse.agents.human_model import choose_subtask
+from steakhouse.agents.human_model import choose_subtask, subtask_options
 from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.domain import subtasks, tiles
 from steakhouse.domain.layout import NEIGHBOURS, Pos
@@ -41,6 +54,7 @@ class _Agent:
     holding: str | None
     subtask: str | None
     free_at: int
+    then: str | None = None  # the next empty-handed choice, made on the KB (human only)
 
 
 class AbstractValuer:
@@ -61,6 +75,7 @@ class AbstractValuer:
         self.cache: dict[tuple, float] = {}
         self.plans: dict[tuple, str] = {}
         self._legs: dict[tuple, tuple[Pos, int] | bool | None] = {}
+        self._status_memo: dict[tuple, tuple[str, ...]] = {}
         self.hits = 0
         self.evals = 0
         r = cfg.rewards
@@ -76,15 +91,20 @@ class AbstractValuer:
             "pickup_clean_plate": r.pickup_clean_plate,
         }
 
-    def value(self, state: WorldState, human_subtask: str | None) -> float:
+    def value(
+        self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None
+    ) -> float:
         h, r = state.agents
-        key = (state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding, human_subtask)
+        key = (
+            state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding,
+            human_subtask, human_next,
+        )
         found = self.cache.get(key)
         if found is not None:
             self.hits += 1
             return found
         self.evals += 1
-        best, plan = self._search(state, human_subtask)
+        best, plan = self._search(state, human_subtask, human_next)
         if len(self.cache) >= CACHE_LIMIT:
             self.cache.clear()
             self.plans.clear()
@@ -95,25 +115,76 @@ class AbstractValuer:
     def plan(self, state: WorldState, human_subtask: str | None) -> str:
         """The robot's best first subtask from this state (what its rollouts head for)."""
         h, r = state.agents
-        key = (state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding, human_subtask)
+        key = (
+            state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding,
+            human_subtask, None,
+        )
         if key not in self.plans:
             self.value(state, human_subtask)
         return self.plans[key]
 
-    def _search(self, state: WorldState, human_subtask: str | None) -> tuple[float, str]:
+    def next_choice(
+        self, kb_values: tuple[str, ...], holding: str | None, subtask: str | None
+    ) -> tuple[str, ...] | None:
+        """The subtasks the human may choose next with empty hands (the greedy rule's tied
+        options), on its KB: the KB at the rollout's end, changed only by the human's own work on
+        the way (finishing `subtask`, then carrying what it holds where it goes, per that KB).
+        None if no chain of its subtasks gets its hands empty (every carry chain ends within
+        four; the loop bound is a guard)."""
+        k = self.k
+        values = list(kb_values)
+        name = subtask
+        for _ in range(6):
+            if name is not None and subtasks.can_start(name, holding):
+                holding = self._own_effect(name, holding, values)
+                name = None
+                continue
+            options = subtask_options(k, tuple(values), holding, values[-1], None)
+            if holding is None:
+                return options
+            name = options[0]
+        return None
+
+    def _own_effect(self, name: str, holding: str | None, values: list[str]) -> str | None:
+        """What the human holds after doing `name`, and its effect on the KB it sees itself."""
+        change = _OWN_EFFECT.get(name)
+        if change is not None:
+            kind, before, after = change
+            for i, var in enumerate(self.k.knowledge.vars):
+                if var.kind == kind and values[i].startswith(before):
+                    values[i] = after
+                    break
+        gives = subtasks.SPECS[name].gives
+        return holding if gives == "" else gives
+
+    def _search(
+        self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None
+    ) -> tuple[float, str]:
         r = state.robot
         statuses = self._statuses(state.grills, state.boards, state.sinks)
         candidates = [c for c in subtasks.available(r.holding) if self._sensible(c, statuses)]
-        scored = [(self._simulate(state, human_subtask, c), c) for c in candidates]
+        # The human picks at random among equally valuable next subtasks: a robot subtask is
+        # worth its mean over them (the robot does not know which the human will pick).
+        nexts: tuple[str | None, ...] = human_next or (None,)
+        scored = [
+            (sum(self._simulate(state, human_subtask, n, c) for n in nexts) / len(nexts), c) for c in candidates
+        ]
         return max(scored) if scored else (0.0, "place_on_counter")
 
     # -- the look-ahead -------------------------------------------------------------------------
     def _statuses(self, grills: list | tuple, boards: list | tuple, sinks: list | tuple) -> tuple[str, ...]:
-        lay = self.k.layout
-        out = [grill_status(g, lay.cook_time) for g in grills]
-        out += [board_status(b, lay.chop_time) for b in boards]
-        out += [sink_status(s, lay.wash_time) for s in sinks]
-        return tuple(out)
+        key = (tuple(grills), tuple(boards), tuple(sinks))
+        found = self._status_memo.get(key)
+        if found is None:
+            lay = self.k.layout
+            out = [grill_status(g, lay.cook_time) for g in grills]
+            out += [board_status(b, lay.chop_time) for b in boards]
+            out += [sink_status(s, lay.wash_time) for s in sinks]
+            found = tuple(out)
+            if len(self._status_memo) >= CACHE_LIMIT:
+                self._status_memo.clear()
+            self._status_memo[key] = found
+        return found
 
     def _unblock(self, statuses: tuple[str, ...], holding: str | None, partner: str | None) -> str | None:
         """The robot serves what the partner is waiting for first: an onion for a partner holding a
@@ -141,10 +212,10 @@ class AbstractValuer:
             return "clean" in statuses
         return True
 
-    def _simulate(self, state: WorldState, human_subtask: str | None, robot_first: str) -> float:
+    def _simulate(self, state: WorldState, human_subtask: str | None, human_next: str | None, robot_first: str) -> float:
         k, cfg, lay = self.k, self.cfg, self.k.layout
         h, r = state.agents
-        agents = [_Agent(h.pos, h.holding, human_subtask, 0), _Agent(r.pos, r.holding, robot_first, 0)]
+        agents = [_Agent(h.pos, h.holding, human_subtask, 0, human_next), _Agent(r.pos, r.holding, robot_first, 0)]
         # Grill contents as absolute ready times; boards and sinks as counts.
         ready: list[int | None] = [None if g is None else max(0, lay.cook_time - g) for g in state.grills]
         boards, sinks = list(state.boards), list(state.sinks)
@@ -161,6 +232,10 @@ class AbstractValuer:
             grills_now = [None if x is None else lay.cook_time - max(0, x - t) for x in ready]
             if a.subtask is not None and subtasks.can_start(a.subtask, a.holding):
                 name = a.subtask
+            elif a.then is not None and a.holding is None:
+                # The human's first free choice is the one it made on its KB (possibly stale:
+                # a redundant trip); from then on its KB matches the world.
+                name, a.then = a.then, None
             else:
                 statuses = (*self._statuses(grills_now, boards, sinks), other.holding or "nothing")
                 name = choose_subtask(k, statuses, a.holding, other.holding or "nothing", None)
@@ -263,6 +338,19 @@ class AbstractValuer:
         # The station is taken: the trip was wasted and the object goes on a nearby counter.
         a.holding = None
         return 0.0, arrive + 2
+
+
+# The KB change the human makes itself by a subtask: (variable kind, status prefixes before, after).
+_OWN_EFFECT: dict[str, tuple[str, tuple[str, ...], str]] = {
+    "place_meat": ("grill", ("empty",), "cooking"),
+    "place_onion": ("board", ("empty",), "onion:0"),
+    "place_plate": ("sink", ("empty",), "dirty:0"),
+    "chop_onion": ("board", ("onion",), "garnish"),
+    "wash_plate": ("sink", ("dirty",), "clean"),
+    "pickup_clean_plate": ("sink", ("clean",), "empty"),
+    "pickup_steak": ("grill", ("cooking", "ready"), "empty"),  # it waits at the grill for the steak
+    "pickup_garnish": ("board", ("garnish",), "empty"),
+}
 
 
 def _as_agent(pos: Pos) -> AgentState:

@@ -6,7 +6,7 @@ keys are errors so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -38,10 +38,11 @@ class PlannerConfig(BaseModel):
     gamma: float = Field(0.97, gt=0, le=1, description="discount per timestep")
     step_cost: float = Field(0.05, ge=0, description="cost of one robot move or interact (the paper penalises every step); small against the discounting of task rewards")
     time_cost: float = Field(0.2, ge=0, description="cost per timestep of a subtask in the abstract search (C)")
+    q_estimate: Literal["mean", "max"] = Field("max", description="Q(b, a) over the continuation rounds: their mean (the paper's expectation over sampled trajectories) or their max (the robot's best continuation)")
     plan_margin: float = Field(0.5, ge=0, description="Q gain needed to deviate from the plan's next step")
     belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")
     belief_floor: float = Field(0.01, gt=0, lt=0.5, description="least belief a feasible subtask keeps")
-    belief_prior_mix: float = Field(0.7, ge=0, le=1, description="weight of the feasibility prior vs motion evidence")
+    belief_prior_mix: float = Field(0.7, ge=0, le=1, description="weight of the previous belief vs the motion evidence in the update (the feasibility prior gates both)")
     fov_degrees: float = Field(120.0, gt=0, le=360, description="the modelled human FOV (fov_aware)")
     kb_delay: int = Field(3, ge=1, description="the modelled acknowledgement delay (fov_aware)")
     budget_ms: float | None = Field(None, gt=0, description="per-decision wall-time budget (needs a caller clock)")

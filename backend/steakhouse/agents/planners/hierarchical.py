@@ -4,19 +4,42 @@ Each decision:
   0. update the modelled human KB (FOV-aware: the same FOV and kb_delay rules as the human;
      baseline: equal to the world) and the belief over the human's subtask (agents/belief.py);
   1. for each robot action a of the 6, roll out `n_rollouts` seeded random trajectories of length
-     `rollout_depth` under each believed subtask (rollout.py); the visit frequencies of the reached
-     states are the estimate of T(s, a, s');
-  2-3. value each reached state's abstract state by the look-ahead of abstract.py;
+     `rollout_depth` under each believed subtask (rollout.py), the modelled human's KB updating
+     through its FOV along the way;
+  2-3. value each reached state s' by the look-ahead of abstract.py, which takes the KB reached
+     at s' into account: the human's next subtask choice is made on that KB (a stale KB can
+     cost a redundant trip), and only after it does the KB align with the world;
   4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break.
 
-Continuations a1..an-1: round 0 follows the robot's best subtask from the abstract search,
-round 1 stays put (lingering in the human's view is how the robot informs), later rounds explore
-(each step uniformly random with probability `explore`, else the plan's next step). The robot
-picks its own continuation, so Q(b, a) is the best round's value; within a round the frequencies
-over the human's stochastic moves give T. Rounds use common random numbers: one continuation and
-one tie-break seed shared by all six first actions, so Q differences come from the actions. The work is anytime: rounds of (r, all actions) run until n_rollouts or
-the budget, and the answer uses the completed rounds (the plan's next step if none finished).
-The robot follows its plan's next step unless another action's Q is higher by `plan_margin`.
+T(s, a, s') is the frequency of reaching s' over the sampled trajectories (Sec. V-A): with
+`q_estimate = "mean"` Q(b, a) is the mean over the rounds of trajectories, i.e. the expectation
+under those visit frequencies. Continuations a1..an-1: round 0 follows the robot's best subtask
+from the abstract search, round 1 stays put (lingering in the human's view is how the robot
+informs), later rounds explore (each step uniformly random with probability `explore`, else the
+plan's next step). Rounds use common random numbers: one continuation and one random stream
+shared by all six first actions, so Q differences come from the actions. The work is anytime:
+rounds of (r, all actions) run until n_rollouts or the budget, and the answer uses the completed
+rounds (the plan's next step if none finished).
+
+Departures from the paper, each on purpose (measured: `steakhouse experiment paper-table`, see
+the README):
+- `q_estimate = "max"` (the default, the better of the two measured) values an action by its
+  best round instead of the mean: the robot chooses its own continuation, so the worth of a first
+  action is that of the best way on from it that was tried; the mean charges an action for
+  random continuation steps the robot would never take. The human's stochastic moves are still
+  averaged (each round is one sample of them under common random numbers).
+- The rounds' continuations are not uniformly random: one follows the plan, one stays in place,
+  the others mix the plan's steps with random ones (`explore`): a handful of trajectories must
+  contain the useful ones (a wait in the human's view), which uniform sampling rarely finds.
+- The robot follows its plan's next step unless another action's Q is higher by `plan_margin`:
+  with a few samples, near-ties between actions are sampling noise, and following the plan keeps
+  the robot purposeful.
+- STAY has no step cost (every other robot action costs `step_cost`): waiting in the human's
+  view is how the robot informs it, and a wait already pays for itself in lost time through the
+  discounting of the task rewards.
+- The abstract search is a greedy look-ahead over subtask completions with precomputed
+  distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
+  preparation and little memory.
 
 Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
 (Kitchen) and the abstract values (AbstractValuer.cache).
@@ -37,9 +60,10 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.agents.context import kitchen as build_kitchen
 from steakhouse.agents.planners.abstract import AbstractValuer
 from steakhouse.agents.planners.config import PlannerConfig
-from steakhouse.agents.planners.rollout import rollout
+from steakhouse.agents.planners.rollout import RolloutEnd, rollout
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event
+from steakhouse.domain.seeding import derived_rng
 from steakhouse.domain.state import ACTIONS, ROBOT, Action, AgentState, WorldState
 from steakhouse.perception.fov import FovConfig
 from steakhouse.perception.knowledge import KnowledgeBase
@@ -124,30 +148,36 @@ class HierarchicalPlanner:
         over = Budget(seconds, budget.clock if budget else None).deadline()
         n_rounds = min(cfg.n_rollouts, budget.max_rollouts) if budget and budget.max_rollouts else cfg.n_rollouts
         hits0, evals0 = self.valuer.hits, self.valuer.evals
-        q = np.zeros(len(ACTIONS))
         rounds = 0
         plan = self.valuer.plan(state, believed[0][0])
         q = np.full(len(ACTIONS), -np.inf)
+        q_sum = np.zeros(len(ACTIONS))
         # A budget already spent (the request reached us late) skips straight to the fallback.
         budget_hit = over()
         for r in range(0 if budget_hit else n_rounds):
             cont = self._continuation(r, rng)
-            seed = int(rng.integers(2**32))
+            # One stream per round, restarted for every trajectory (common random numbers);
+            # restoring its start state is the same stream as a new generator from the seed.
+            shared = derived_rng(int(rng.integers(2**32)))
+            start = shared.bit_generator.state
             round_q = np.zeros(len(ACTIONS))
             for ai, first in enumerate(ACTIONS):
                 for name, weight in believed:
-                    end = rollout(
-                        k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan,
-                        np.random.Generator(np.random.PCG64(seed)),
-                    )
-                    v = self.valuer.value(end.state, end.subtask)
+                    shared.bit_generator.state = start
+                    end = rollout(k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan, shared)
+                    then = self._next_choice(end) if self.fov_aware else None
+                    v = self.valuer.value(end.state, end.subtask, then)
                     round_q[ai] += weight * (end.reward + end.discount * v)
-            # The robot chooses its own continuation, so an action is worth its best one.
-            q = np.maximum(q, round_q)
+            if cfg.q_estimate == "max":
+                q = np.maximum(q, round_q)  # the robot picks its continuation: its best round
+            else:
+                q_sum += round_q  # the expectation over the sampled trajectories
             rounds += 1
             if over():
                 budget_hit = rounds < n_rounds
                 break
+        if rounds and cfg.q_estimate == "mean":
+            q = q_sum / rounds
         plan_action = subtasks.next_action(k.layout, k.paths, state, ROBOT, plan, rng)
         if rounds:
             # Deviate from the plan's own next step only for a clear gain: near-ties between
@@ -185,6 +215,10 @@ class HierarchicalPlanner:
         draws = rng.integers(len(ACTIONS), size=n)
         random_step = rng.random(n) < self.cfg.explore
         return [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
+
+    def _next_choice(self, end: RolloutEnd) -> str | None:
+        """The modelled human's next free choice on the KB it has at the rollout's end."""
+        return self.valuer.next_choice(end.kb.values, end.state.human.holding, end.subtask)
 
     def _believed(self, belief: np.ndarray) -> list[tuple[str, float]]:
         idx = [i for i in np.argsort(-belief) if belief[i] >= self.cfg.belief_threshold]
