@@ -121,9 +121,11 @@ def test_a_perfectly_perceiving_human_has_no_kb_gap(seed: int) -> None:
 
 def test_equally_valuable_subtasks_are_one_tier() -> None:
     everything_missing = kb("empty", "empty", "empty")
-    assert subtask_options(K, everything_missing, None, "nothing", None) == ("pickup_meat", "pickup_onion", "pickup_plate")
+    gather = ("pickup_meat", "pickup_onion", "pickup_plate")
+    assert subtask_options(K, everything_missing, None, "nothing", None) == gather
     assert subtask_options(K, everything_missing, None, tiles.MEAT, None) == ("pickup_onion", "pickup_plate")
-    assert subtask_options(K, kb("cooking", "onion:0", "dirty:0"), None, "nothing", None) == ("chop_onion", "wash_plate")
+    prepare = ("chop_onion", "wash_plate")
+    assert subtask_options(K, kb("cooking", "onion:0", "dirty:0"), None, "nothing", None) == prepare
     # Carrying something leaves one option; so does continuing a chop.
     assert subtask_options(K, everything_missing, tiles.ONION, "nothing", None) == ("place_onion",)
     assert subtask_options(K, kb("empty", "onion:1", "empty"), None, "nothing", "chop_onion") == ("chop_onion",)

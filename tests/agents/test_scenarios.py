@@ -444,7 +444,8 @@ def test_fig4_over_seeds(fig4: dict[int, dict[str, Run]]) -> None:
     fetches a redundant plate on fewer seeds and is misdirected less in total."""
     took = {s: (plate_taken(p["fov_aware"]), plate_taken(p["baseline"])) for s, p in fig4.items()}
     assert all(b is not None and (f is None or f > b) for f, b in took.values()), took
-    fetched = {p: sum(human_fetched(pair[p], tiles.DIRTY_PLATE) for pair in fig4.values()) for p in ("fov_aware", "baseline")}
+    planners = ("fov_aware", "baseline")
+    fetched = {p: sum(human_fetched(pair[p], tiles.DIRTY_PLATE) for pair in fig4.values()) for p in planners}
     assert fetched["fov_aware"] < fetched["baseline"], fetched
-    mis = {p: sum(misdirected(pair[p]) for pair in fig4.values()) for p in ("fov_aware", "baseline")}
+    mis = {p: sum(misdirected(pair[p]) for pair in fig4.values()) for p in planners}
     assert mis["fov_aware"] < mis["baseline"], mis
