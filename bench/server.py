@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
-from steakhouse.bots.participant import ScriptedParticipant, TrialReport
+from steakhouse.bots.participant import ModelParticipant, TrialReport
 from steakhouse.server.game.metrics import as_bool, percentile
 
 REPO = Path(__file__).resolve().parents[1]
@@ -171,9 +171,9 @@ class Server:
             self.proc.kill()
 
 
-async def enrol(base: str, i: int, sem: asyncio.Semaphore) -> ScriptedParticipant:
+async def enrol(base: str, i: int, sem: asyncio.Semaphore) -> ModelParticipant:
     async with sem, httpx.AsyncClient(base_url=base, timeout=60) as http:
-        bot = ScriptedParticipant(base, "bench", f"bench-{i}", seed=i)
+        bot = ModelParticipant(base, "bench", f"bench-{i}", seed=i)
         r = await http.post("/api/studies/bench/participants", json={"external_ids": {"PROLIFIC_PID": bot.name}})
         r.raise_for_status()
         entry = r.json()
@@ -184,7 +184,7 @@ async def enrol(base: str, i: int, sem: asyncio.Semaphore) -> ScriptedParticipan
         return bot
 
 
-async def play_all(bots: list[ScriptedParticipant]) -> list[TrialReport]:
+async def play_all(bots: list[ModelParticipant]) -> list[TrialReport]:
     reports = [TrialReport(trial_id=b.trial["trial_id"], practice=False, layout="island_1") for b in bots]  # type: ignore[attr-defined]
     # A bot that fails (refused, lost its socket) is counted as a trial not done, not a crash.
     await asyncio.gather(*(b.play(r) for b, r in zip(bots, reports, strict=True)), return_exceptions=True)

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from steakhouse.bots.participant import ScriptedParticipant
+from steakhouse.bots.participant import ModelParticipant
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.state import WorldState, initial_state
 from steakhouse.server.game.frames import station_object, station_state
@@ -43,7 +43,7 @@ def _true_state(rows: list[dict[str, Any]], tick: int, layout_name: str) -> Worl
 
 
 def test_a_bot_plays_paper_2x2_from_entry_to_completion_code(paper_server: LiveServer) -> None:
-    bot = ScriptedParticipant(paper_server.base_url, "paper_2x2", "paper-bot-1", seed=1, keep_frames=True)
+    bot = ModelParticipant(paper_server.base_url, "paper_2x2", "paper-bot-1", seed=1, keep_frames=True)
     report = asyncio.run(bot.run())
     assert report.ok, report.error
     assert report.completion_code == PAPER.completion.code

@@ -8,8 +8,10 @@ import json
 import secrets
 from pathlib import Path
 
-from steakhouse.bots.policy import BotPolicy
+from steakhouse.agents.context import kitchen
+from steakhouse.bots.mind import ModelMind
 from steakhouse.domain.layout import resolve_layout
+from steakhouse.domain.seeding import make_rng
 from steakhouse.sim.replay import replay
 
 from tests.server.conftest import TICK_HZ
@@ -18,8 +20,8 @@ from tests.server.wsclient import admin_trial, enter_and_consent, open_socket, r
 from tests.utils.server import live_server
 
 
-async def _play(url: str, policy: BotPolicy, *, until_tick: int | None = None) -> tuple[int, dict | None]:
-    """Play with the bot policy; stop at `until_tick` (socket left open) or at trial_end."""
+async def _play(url: str, policy: ModelMind, *, until_tick: int | None = None) -> tuple[int, dict | None]:
+    """Play with the model participant; stop at `until_tick` (socket left open) or at trial_end."""
     ws = await open_socket(url)
     last = -1
     while True:
@@ -33,7 +35,7 @@ async def _play(url: str, policy: BotPolicy, *, until_tick: int | None = None) -
         last = message["tick"]
         if until_tick is not None and last >= until_tick:
             return last, None  # the socket stays open: the kill cuts it
-        choice = policy.choose(message)
+        choice = policy.on_frame(message)
         if choice is not None and message["status"] == "running":
             await ws.send(json.dumps(choice.message()))
 
@@ -42,12 +44,12 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
     fresh_db_url: str, wstest_dir: Path
 ) -> None:
     token = secrets.token_urlsafe(16)
-    policy = BotPolicy(seed=3, interrupt_rate=0.05)
     # One instance name for both lives: the restarted one knows the dead one's leases are its own.
     same = ("--instance-id", "crash-test")
     with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same) as first:
         entry = enter_and_consent(first, "wstest", f"crash-{secrets.token_hex(4)}")
         trial = entry["trials"][0]["trial_id"]
+        policy = ModelMind(kitchen(resolve_layout(entry["trials"][0]["layout"])), make_rng(3, "participant"), noise=0.2)
         seen, _ = asyncio.run(_play(trial_ws(first, trial, entry["token"]), policy, until_tick=50))
         first.process.kill()  # SIGKILL: no shutdown hook runs
         first.process.wait(timeout=10)

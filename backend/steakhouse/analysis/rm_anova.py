@@ -1,28 +1,28 @@
 """k-way fully within-subject repeated-measures ANOVA.
 
-F, its degrees of freedom and p come from statsmodels' `AnovaRM`. Greenhouse–Geisser epsilon,
-the sums of squares and the effect sizes come from the within-subject contrasts: for an effect,
+Everything comes from the within-subject contrasts (statsmodels' `AnovaRM` gives the same F, dfs
+and p for these complete, balanced designs; tests/analysis compares against it and against
+published reference values, and it is ~100 times slower, which `steakhouse power` cannot
+afford over thousands of simulated studies): for an effect,
 the subjects × cells matrix is multiplied by the Kronecker product of orthonormal contrasts for
 the factors in the effect and a normalised averaging vector for the others. With S the sample
 covariance of those p contrast scores,
 
     eps_GG = tr(S)^2 / (p * tr(S @ S)),   SS_error = (n - 1) tr(S),   SS = n * |mean scores|^2
 
-which is the textbook (Greenhouse & Geisser 1959; Maxwell & Delaney ch. 12) formulation and the
-one R/afex, SPSS and pingouin use. The corrected p multiplies both dfs by epsilon and asks
-scipy's F distribution.
+with p contrasts, df1 = p, df2 = (n - 1) p and F = (SS / df1) / (SS_error / df2). This is the
+textbook (Greenhouse & Geisser 1959; Maxwell & Delaney ch. 12) formulation and the one R/afex,
+SPSS and pingouin use. The corrected p multiplies both dfs by epsilon and asks scipy's F
+distribution.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-import warnings
 
 import numpy as np
-import pandas as pd
 from scipy import stats
-from statsmodels.stats.anova import AnovaRM
 
 from steakhouse.analysis.models import EffectResult, finite
 from steakhouse.analysis.prepare import CellMeans
@@ -66,30 +66,17 @@ def _denoise(value: float, noise: float) -> float:
     return 0.0 if value <= noise else value
 
 
-def _anovarm_table(cells: CellMeans) -> pd.DataFrame:
-    """statsmodels' F table, with neutral column names so no factor name can upset its formula."""
-    long = cells.long()
-    renamed = {factor: f"f{i}" for i, factor in enumerate(cells.factors)}
-    long = long.rename(columns={**renamed, cells.dv: "y"})
-    with warnings.catch_warnings():
-        # A DV without within-subject variance gives 0/0; that is reported as F = None.
-        warnings.simplefilter("ignore", RuntimeWarning)
-        fitted = AnovaRM(long, "y", "subject", within=list(renamed.values())).fit()
-    return fitted.anova_table
-
-
 def rm_anova(cells: CellMeans) -> dict[str, EffectResult]:
     """The ANOVA table of a complete CellMeans, keyed `A`, `B`, `A:B`, … (DESIGN.md)."""
     y = cells.wide.to_numpy(dtype=float)
     n = y.shape[0]
     n_levels = [len(cells.levels[f]) for f in cells.factors]
-    table = _anovarm_table(cells)
 
     # Sums of squares below this are rounding noise of the data's magnitude, not variance;
     # statsmodels would otherwise turn 1e-31 / 0 into a large F with a tiny p.
     noise = 1e-12 * float(np.sum(y**2))
     terms = effect_terms(cells.factors)
-    ss: dict[tuple[int, ...], tuple[float, float, float]] = {}
+    ss: dict[tuple[int, ...], tuple[float, float, float, int]] = {}
     for term in terms:
         scores = y @ contrast_matrix(n_levels, term).T
         cov = np.atleast_2d(np.cov(scores, rowvar=False, ddof=1))
@@ -99,22 +86,23 @@ def rm_anova(cells: CellMeans) -> dict[str, EffectResult]:
         eps = 1.0 if p == 1 else _ratio(trace**2, p * trace_sq)
         ss_effect = n * float(np.sum(scores.mean(axis=0) ** 2))
         ss_error = (n - 1) * trace
-        ss[term] = (_denoise(ss_effect, noise), _denoise(ss_error, noise), eps)
+        ss[term] = (_denoise(ss_effect, noise), _denoise(ss_error, noise), eps, p)
 
     subject_means = y.mean(axis=1)
     ss_subjects = y.shape[1] * float(np.sum((subject_means - subject_means.mean()) ** 2))
-    ss_all_errors = sum(err for _, err, _ in ss.values())
+    ss_all_errors = sum(err for _, err, _, _ in ss.values())
 
     results: dict[str, EffectResult] = {}
     for term in terms:
-        row = table.loc[":".join(f"f{i}" for i in term)]
-        df1, df2, f_value = float(row["Num DF"]), float(row["Den DF"]), float(row["F Value"])
-        p_value = float(row["Pr > F"])
-        ss_effect, ss_error, eps = ss[term]
+        ss_effect, ss_error, eps, contrasts = ss[term]
+        df1, df2 = float(contrasts), float((n - 1) * contrasts)
         if ss_error == 0.0:  # no error variance: F is 0/0 or infinite, neither is reportable
             f_value = p_value = eps = math.nan
-        elif ss_effect == 0.0:  # equal means: exactly F = 0, not statsmodels' 1e-32
+        elif ss_effect == 0.0:  # equal means: exactly F = 0
             f_value, p_value = 0.0, 1.0
+        else:
+            f_value = (ss_effect / df1) / (ss_error / df2)
+            p_value = float(stats.f.sf(f_value, df1, df2))
         np2 = _ratio(ss_effect, ss_effect + ss_error)
         ng2 = _ratio(ss_effect, ss_effect + ss_all_errors + ss_subjects)
         p_gg = stats.f.sf(f_value, eps * df1, eps * df2) if np.isfinite(eps) else math.nan

@@ -13,7 +13,6 @@ import itertools
 import numpy as np
 import pandas as pd
 from scipy import stats
-from statsmodels.stats.multitest import multipletests
 
 from steakhouse.analysis.models import SimpleEffect, finite
 from steakhouse.analysis.prepare import CellMeans
@@ -27,13 +26,26 @@ def _two_factor_means(cells: CellMeans) -> pd.DataFrame:
     return cells.wide.T.groupby(level=[a, b], sort=False).mean().T
 
 
+def _corrected(p: np.ndarray, method: str) -> np.ndarray:
+    """Holm's step-down or Bonferroni's adjusted p values (statsmodels' `multipletests` gives the
+    same; it also runs a full garbage collection per call, which `steakhouse power` cannot afford)."""
+    m = len(p)
+    if method == "bonferroni":
+        return np.minimum(1.0, p * m)
+    order = np.argsort(p)
+    stepped = np.maximum.accumulate((m - np.arange(m)) * p[order])
+    adjusted = np.empty(m)
+    adjusted[order] = np.minimum(1.0, stepped)
+    return adjusted
+
+
 def _adjust(p_values: list[float], method: str) -> list[float]:
     """Multiple-test correction over the defined p values; undefined ones stay undefined."""
     p = np.asarray(p_values, dtype=float)
     adjusted = np.full_like(p, np.nan)
     defined = np.isfinite(p)
     if defined.any():
-        adjusted[defined] = multipletests(p[defined], method=method)[1]
+        adjusted[defined] = _corrected(p[defined], method)
     return adjusted.tolist()
 
 

@@ -1,24 +1,30 @@
-"""One scripted participant over the real protocol: entry, consent, every trial over its
+"""One model participant over the real protocol: entry, consent, every trial over its
 websocket, every questionnaire, the completion code. Reports what it saw.
 
 It only uses what DESIGN.md promises a browser: the HTTP API with the bearer token and
-`WS /ws/trials/{id}?token=`; it sees only the masked frames.
+`WS /ws/trials/{id}?token=`; it sees only the masked frames, and its choices come from them
+alone (bots/mind.py). Seeded through domain/seeding.py: the same seed gives the same choices
+for the same frames.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
-import random
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import httpx
+import numpy as np
 from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed
 
-from steakhouse.bots.policy import BotPolicy, questionnaire_answers
+from steakhouse.agents.context import Kitchen, kitchen
+from steakhouse.bots.mind import ModelMind
+from steakhouse.domain.layout import resolve_layout
+from steakhouse.domain.seeding import make_rng
+from steakhouse.perception.fov import FovConfig
 
 RECONNECTS = 5
 CLOSE_RETRY = 4503  # the server's "try again shortly" close code (DESIGN.md, docs/websocket.md)
@@ -66,7 +72,11 @@ class BotReport:
         return {**asdict(self), "ok": self.ok}
 
 
-class ScriptedParticipant:
+class ModelParticipant:
+    """`noise`: this participant's probability of a random or late pick (bots/mind.py);
+    `kb_delay`: its acknowledgement delay (the study's, for a pilot). `keep_frames` keeps every
+    frame and the KB after it, per trial (for checks)."""
+
     def __init__(
         self,
         base_url: str,
@@ -74,18 +84,34 @@ class ScriptedParticipant:
         name: str,
         *,
         seed: int = 0,
-        interrupt_rate: float = 0.02,
+        noise: float = 0.0,
+        kb_delay: int = 3,
         keep_frames: bool = False,
         trial_timeout: float = 600.0,
     ) -> None:
+        if seed < 0:
+            raise ValueError(f"seed must be non-negative, got {seed}")
         self.base_url = base_url.rstrip("/")
         self.study, self.name = study, name
-        self.seed, self.interrupt_rate = seed, interrupt_rate
+        self.seed, self.noise, self.kb_delay = seed, noise, max(1, kb_delay)
         self.keep_frames = keep_frames
         self.trial_timeout = trial_timeout
         self.frames: dict[str, list[dict[str, Any]]] = {}  # trial id -> every frame (keep_frames)
+        self.kbs: dict[str, dict[int, dict[str, str]]] = {}  # trial id -> tick -> KB (keep_frames)
         self.token: str | None = None
-        self.rng = random.Random(seed)
+        self.rng = make_rng(seed, "participant", 0)  # questionnaire answers
+        self.trials_played = 0
+
+    def kitchen_for(self, layout: str) -> Kitchen:
+        # The KB needs the kitchen's map (where the stations are), not the FOV: what is in view
+        # comes from the frames.
+        return kitchen(resolve_layout(layout), FovConfig(), self.kb_delay)
+
+    def mind_for(self, trial: TrialReport) -> ModelMind:
+        """A fresh mind per trial (attempt), seeded by participant seed and trial order."""
+        self.trials_played += 1
+        rng = make_rng(self.seed, "participant", self.trials_played)
+        return ModelMind(self.kitchen_for(trial.layout), rng, self.noise)
 
     def ws_url(self, trial_id: str) -> str:
         return self.base_url.replace("http", "ws", 1) + f"/ws/trials/{trial_id}?token={self.token}"
@@ -137,7 +163,7 @@ class ScriptedParticipant:
 
     async def play(self, trial: TrialReport) -> None:
         """Play one trial to its `trial_end`, reconnecting if the socket drops."""
-        policy = BotPolicy(seed=self.rng.randrange(2**31), interrupt_rate=self.interrupt_rate)
+        mind = self.mind_for(trial)
         start = time.monotonic()
         visible_total = 0
         while trial.end is None:
@@ -149,9 +175,12 @@ class ScriptedParticipant:
                         if kind == "frame":
                             visible_total += len(message["visible"])
                             self._saw(trial, message)
+                            choice = mind.on_frame(message)
+                            if self.keep_frames:
+                                kb = mind.knowledge.kb.to_dict(mind.kitchen.knowledge.vars)
+                                self.kbs.setdefault(trial.trial_id, {})[message["tick"]] = kb
                             if message["status"] != "running":
                                 continue
-                            choice = policy.choose(message)
                             if choice is not None:
                                 await ws.send(json.dumps(choice.message()))
                                 if choice.kind == "subtask":
@@ -197,3 +226,16 @@ def _json(response: httpx.Response, expected: int) -> dict[str, Any]:
     if response.status_code != expected:
         raise BotError(f"{response.request.method} {response.request.url.path}: {response.status_code} {response.text}")
     return response.json()
+
+
+def questionnaire_answers(items: list[dict[str, Any]], rng: np.random.Generator) -> dict[str, Any]:
+    """Valid answers to the trial's items: a scale point on the step grid, a short text."""
+    answers: dict[str, Any] = {}
+    for item in items:
+        if item.get("kind") == "text":
+            if item.get("required"):
+                answers[item["id"]] = "model participant"[: int(item.get("max_length", 1000))]
+            continue
+        lo, hi, step = int(item["min"]), int(item["max"]), int(item.get("step", 1))
+        answers[item["id"]] = lo + step * int(rng.integers((hi - lo) // step + 1))
+    return answers

@@ -1,12 +1,22 @@
-"""N scripted participants at once against one server, and a readable summary of what they saw."""
+"""N model participants at once against one server, and a readable summary of what they saw."""
 
 from __future__ import annotations
 
 import asyncio
 import secrets
+from collections.abc import Callable
 from typing import Any
 
-from steakhouse.bots.participant import BotReport, ScriptedParticipant
+from steakhouse.bots.mind import noise_levels
+from steakhouse.bots.participant import BotReport, ModelParticipant
+from steakhouse.domain.seeding import make_rng
+
+
+def participant_noise(seed: int, mean: float) -> float:
+    """Participant `seed`'s own noise level, drawn once from the spread around `mean`
+    (bots/mind.py noise_levels), the same way `steakhouse power` draws its participants."""
+    levels = noise_levels(mean)
+    return levels[int(make_rng(seed, "participant", 0).integers(len(levels)))]
 
 
 async def run_bots(
@@ -15,17 +25,32 @@ async def run_bots(
     n: int,
     *,
     seed: int = 0,
-    interrupt_rate: float = 0.02,
+    noise: float = 0.1,
+    kb_delay: int = 3,
     prefix: str | None = None,
     stagger_s: float = 0.05,
+    concurrency: int | None = None,
+    on_done: Callable[[BotReport], None] | None = None,
 ) -> list[BotReport]:
-    """Run `n` participants concurrently (started `stagger_s` apart); one report each."""
+    """Run `n` participants (seeds seed … seed+n-1), at most `concurrency` at once (default all),
+    started `stagger_s` apart; one report each, in participant order. `on_done` is called as
+    each finishes."""
+    if n < 1:
+        raise ValueError(f"need at least one participant, got {n}")
     prefix = prefix or f"bot-{secrets.token_hex(3)}"
+    gate = asyncio.Semaphore(concurrency or n)
 
     async def one(i: int) -> BotReport:
-        await asyncio.sleep(i * stagger_s)
-        bot = ScriptedParticipant(base_url, study, f"{prefix}-{i}", seed=seed + i, interrupt_rate=interrupt_rate)
-        return await bot.run()
+        async with gate:
+            await asyncio.sleep((i % (concurrency or n)) * stagger_s)
+            bot = ModelParticipant(
+                base_url, study, f"{prefix}-{i}", seed=seed + i,
+                noise=participant_noise(seed + i, noise), kb_delay=kb_delay,
+            )
+            report = await bot.run()
+        if on_done is not None:
+            on_done(report)
+        return report
 
     return list(await asyncio.gather(*(one(i) for i in range(n))))
 

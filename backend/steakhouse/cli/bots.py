@@ -1,4 +1,4 @@
-"""`steakhouse bots --study SLUG --n N [--base URL]`: scripted participants over the real protocol."""
+"""`steakhouse bots --study SLUG --n N [--base URL]`: model participants over the real protocol."""
 
 from __future__ import annotations
 
@@ -9,15 +9,17 @@ import sys
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "bots", help="run N concurrent scripted participants against a server, entry to completion code"
+        "bots", help="run N concurrent model participants against a server, entry to completion code"
     )
     parser.add_argument("--study", required=True, help="study slug")
     parser.add_argument("--n", type=int, default=1, help="participants at once (default 1)")
     parser.add_argument("--base", default="http://127.0.0.1:8000", help="server URL (default http://127.0.0.1:8000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' choices")
     parser.add_argument(
-        "--interrupt-rate", type=float, default=0.02, help="chance per frame of a direct action (default 0.02)"
+        "--noise", type=float, default=0.1,
+        help="mean probability of a random or late pick; each participant draws its own (default 0.1)",
     )
+    parser.add_argument("--kb-delay", type=int, default=3, help="the participants' acknowledgement delay (default 3)")
     parser.add_argument("--prefix", default=None, help="recruitment id prefix (default random; same prefix resumes)")
     parser.add_argument("--json", action="store_true", help="print the reports as JSON")
     parser.set_defaults(func=run)
@@ -31,11 +33,13 @@ def run(args: argparse.Namespace) -> int:
     if args.n < 1:
         print("steakhouse bots: --n must be at least 1", file=sys.stderr)
         return 2
-    if not 0 <= args.interrupt_rate <= 1:
-        print("steakhouse bots: --interrupt-rate must be in [0, 1]", file=sys.stderr)
+    if not 0 <= args.noise <= 1:
+        print("steakhouse bots: --noise must be in [0, 1]", file=sys.stderr)
         return 2
     reports = asyncio.run(
-        run_bots(args.base, args.study, args.n, seed=args.seed, interrupt_rate=args.interrupt_rate, prefix=args.prefix)
+        run_bots(
+            args.base, args.study, args.n, seed=args.seed, noise=args.noise, kb_delay=args.kb_delay, prefix=args.prefix
+        )
     )
     if args.json:
         json.dump([r.to_dict() for r in reports], sys.stdout, indent=2)

@@ -20,6 +20,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "steakhouse.cli.layout",
     "steakhouse.cli.study",
     "steakhouse.cli.bots",
+    "steakhouse.cli.pilot",
+    "steakhouse.cli.power",
     "steakhouse.cli.export",
     "steakhouse.cli.analyze",
 )

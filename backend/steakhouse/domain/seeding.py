@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-STREAMS = {"human": 1, "robot": 2, "episode": 3}
+STREAMS = {"human": 1, "robot": 2, "episode": 3, "participant": 4}  # participant: model participants (bots/)
 
 
 def make_rng(seed: int, stream: str = "episode", tick: int = 0) -> np.random.Generator:

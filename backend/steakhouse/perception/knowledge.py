@@ -11,6 +11,7 @@ KB gap = number of tracked variables whose KB status differs from the world's.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,6 +100,9 @@ class KnowledgeModel:
             raise ValueError(f"kb_delay must be >= 1, got {kb_delay}")
         self.layout, self.fov, self.delay = layout, fov, kb_delay
         self.vars = variables(layout)
+        # The robot variable is last (variables() appends it); stations have fixed positions.
+        self._station_index = {v.pos: i for i, v in enumerate(self.vars) if v.pos is not None}
+        self._station_views: dict[tuple[Pos, Pos], tuple[bool, ...]] = {}
 
     def statuses(self, state: WorldState) -> tuple[str, ...]:
         return tuple(world_status(self.layout, state, v) for v in self.vars)
@@ -116,20 +120,52 @@ class KnowledgeModel:
     ) -> KnowledgeBase:
         """The KB after the human observes `state` (the world right after a step with `events`)."""
         world = self.statuses(state)
-        touched = {e.pos for e in events if e.agent == HUMAN and e.pos is not None}
+        human = state.human
+        shown = self._stations_in_view(human.pos, human.facing)
+        robot_seen = state.robot.pos in self.fov.tiles(human.pos, human.facing)
+        view = tuple(w if seen else None for w, seen in zip(world, (*shown, robot_seen), strict=True))
+        known = None
+        for e in events:
+            if e.agent == HUMAN and e.pos is not None:
+                i = self._station_index.get(e.pos)
+                if i is not None:
+                    known = {i: world[i]}
+        return self.see(kb, view, known)
+
+    def _stations_in_view(self, pos: Pos, facing: Pos) -> tuple[bool, ...]:
+        """Which station variables (all but the robot, in vars order) the human sees from here."""
+        key = (pos, facing)
+        found = self._station_views.get(key)
+        if found is None:
+            tiles_ = self.fov.tiles(pos, facing)
+            found = tuple(v.pos in tiles_ for v in self.vars if v.pos is not None)
+            self._station_views[key] = found
+        return found
+
+    def see(
+        self, kb: KnowledgeBase, view: tuple[str | None, ...], known: Mapping[int, str] | None = None
+    ) -> KnowledgeBase:
+        """The KB after one tick of looking: the delay rule on what is in view.
+
+        `view[i]` is variable i's status as the human sees it now, None when it is out of view;
+        `known` maps variables the human's own action just changed to their status (known at
+        once). `update` calls this with the world's statuses; a client that only has masked
+        frames (bots/participant.py) calls it with what its frame shows.
+        """
         values, seen, streak = list(kb.values), list(kb.seen), list(kb.streak)
-        for i, var in enumerate(self.vars):
-            if var.pos is not None and var.pos in touched:
-                values[i] = world[i]  # the human's own action: known at once
-            if self.in_view(state, var):
-                if seen[i] == world[i]:
-                    streak[i] += 1
-                else:
-                    seen[i], streak[i] = world[i], 1
-                if streak[i] >= self.delay:
-                    values[i] = world[i]
-            else:
+        if known:
+            for i, status in known.items():
+                values[i] = status
+        for i, status in enumerate(view):
+            if status is None:
                 seen[i], streak[i] = None, 0
+                continue
+            if seen[i] == status:
+                streak[i] += 1
+            else:
+                seen[i], streak[i] = status, 1
+            if streak[i] >= self.delay:
+                values[i] = status
         return KnowledgeBase(tuple(values), tuple(seen), tuple(streak))
 
     def gap(self, kb: KnowledgeBase, state: WorldState) -> int:

@@ -83,10 +83,16 @@ def participant_frame(
     *,
     human_subtask: str | None,
     status: str,
+    human_action: str | None = None,
     ticks_left: int | None = None,
     time_left_s: float | None = None,
 ) -> dict[str, Any]:
-    """The masked frame for the participant's socket (DESIGN.md frame contract)."""
+    """The masked frame for the participant's socket (DESIGN.md frame contract).
+
+    `human_action` is the participant's own action of the step that led here (None before the
+    first step): what they did is theirs to know, and a client that keeps its own KB needs it
+    (its own interact makes a station's state known at once).
+    """
     shown = visible_tiles(fov, state)
     in_view = set(shown)
     robot = state.robot
@@ -103,6 +109,7 @@ def participant_frame(
         "orders_left": state.orders_left,
         "delivered": state.delivered,
         "subtasks": available(state.human.holding),
+        "human_action": human_action,
     }
     if ticks_left is not None:
         frame["ticks_left"] = ticks_left

@@ -90,6 +90,7 @@ class TrialRunner:
         self.state: WorldState = initial_state(self.layout)
         self.kb: KnowledgeBase = kitchen.knowledge.initial(self.state)
         self.subtask: str | None = None
+        self.last_human_action: Action | None = None  # shown in the next frame (the human's own)
         self._interrupt: Action | None = None
         self._picked: str | None = None
         self.robot_memory: Any = None
@@ -193,6 +194,7 @@ class TrialRunner:
                 self.subtask = None
         self.kb = k.knowledge.update(self.kb, after, events)
         self.state, self.robot_events = after, events
+        self.last_human_action = human.action
         fov = visible_tiles(self.fov, after)
         in_fov = self.fov.visible(after.human.pos, after.human.facing, after.robot.pos)
         if after.done:
@@ -245,6 +247,7 @@ class TrialRunner:
             self.state,
             human_subtask=self.subtask,
             status=status,
+            human_action=None if self.last_human_action is None else self.last_human_action.label,
             ticks_left=max(0, self.max_ticks - self.state.tick),
             time_left_s=time_left_s,
         )
