@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 from steakhouse.agents.base import Decision
 from steakhouse.agents.registry import register
 from steakhouse.analysis.power import simulate_power, wilson

@@ -33,7 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--base", default=None, help="a running server (default: one in this process)")
     parser.add_argument("--admin-token", default=None, help="admin token for --base (default STEAKHOUSE_ADMIN_TOKEN)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the participants (default 0)")
-    parser.add_argument("--out", type=Path, default=None, help="folder for the export and report (default pilot-SLUG-SEED)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="folder for the export and report (default pilot-SLUG-SEED)"
+    )
     parser.add_argument("--json", action="store_true", help="the analyze JSON plus n and seed on stdout")
     parser.add_argument("--noise", type=float, default=0.1, help="mean chance of a random or late pick (default 0.1)")
     parser.add_argument("--tick-hz", type=float, default=10.0, help="tick rate of the in-process server (default 10)")
