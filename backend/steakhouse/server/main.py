@@ -9,7 +9,19 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from steakhouse.server.game.manager import TrialManager
-from steakhouse.server.routes import admin, exports, health, pages, participants, screening, studies, trials, ws
+from steakhouse.server.routes import (
+    admin,
+    exports,
+    health,
+    pages,
+    participants,
+    pilots,
+    screening,
+    studies,
+    trials,
+    ws,
+)
+from steakhouse.server.services.pilots import PilotRunner
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
 from steakhouse.server.unavailable import install_database_unavailable
@@ -25,9 +37,12 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         # The live trials (tick loops, planner workers); it pauses running trials on shutdown.
         app.state.trials = TrialManager(app.state.steakhouse)
         await app.state.trials.start()
+        # Simulated pilots started from the dashboard (child processes; stopped with the app).
+        app.state.pilots = PilotRunner(app.state.steakhouse.settings)
         try:
             yield
         finally:
+            await app.state.pilots.stop()
             await app.state.trials.stop()
             app.state.steakhouse.db.dispose()
 
@@ -37,7 +52,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
         lifespan=lifespan,
     )
     install_database_unavailable(app)
-    for module in (health, studies, participants, screening, trials, admin, exports, pages, ws):
+    for module in (health, studies, participants, screening, trials, admin, exports, pilots, pages, ws):
         app.include_router(module.router)
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")

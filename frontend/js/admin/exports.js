@@ -151,26 +151,93 @@ function authedImage(path, alt) {
   return img;
 }
 
+/** One analysis (the study's or a pilot's): per DV the ANOVA, simple effects, cell means. */
+function dvBlocks(dvs, plotBase) {
+  return dvs.map(([dv, r]) =>
+    h(
+      "div",
+      { dataset: { dv } },
+      h("h3", {}, `${dv.replaceAll("_", " ")} (n = ${r.n_subjects})`),
+      effectsTable(r),
+      simpleEffects(r),
+      descriptives(r),
+      plotBase ? authedImage(`${plotBase}/${encodeURIComponent(dv)}.png`, `Interaction plot of ${dv}`) : null,
+      (r.notes ?? []).length ? h("ul", { class: "muted" }, r.notes.map((n) => h("li", {}, n))) : null,
+    ),
+  );
+}
+
+function openReport(button, path) {
+  return async () => {
+    try {
+      const blob = await adminApi.blob(path);
+      window.open(URL.createObjectURL(blob), "_blank", "noopener");
+    } catch (err) {
+      button.after(h("span", { class: "message" }, ` ${err.message}`));
+    }
+  };
+}
+
+const PILOT_POLL_MS = 2000;
+
+/** Run a simulated pilot of the study (model participants on a server of their own) and show
+ * its analysis; the real data's analysis stays beside it. */
+function pilotPanel(slug) {
+  const n = h("input", { type: "number", min: 2, max: 200, value: 12, testid: "pilot-n", "aria-label": "participants" });
+  const seed = h("input", { type: "number", min: 0, value: 0, testid: "pilot-seed", "aria-label": "seed" });
+  const status = h("p", { class: "message", role: "status", testid: "pilot-status" });
+  const body = h("div", { testid: "pilot-results" });
+  const run = h("button", { testid: "pilot-run" }, "Run pilot");
+  async function poll(id) {
+    const pilot = await adminApi.get(`/api/admin/pilots/${encodeURIComponent(id)}`);
+    if (pilot.status === "running") {
+      status.textContent = `Running: ${pilot.participants_done}/${pilot.n} model participants done…`;
+      setTimeout(() => poll(id).catch((err) => (status.textContent = err.message)), PILOT_POLL_MS);
+      return;
+    }
+    run.disabled = false;
+    if (pilot.status === "failed") {
+      status.textContent = `The pilot failed: ${pilot.error ?? "unknown error"}`;
+      return;
+    }
+    status.textContent = `Pilot of ${pilot.n} model participants (seed ${pilot.seed}): model of the human, not people.`;
+    const report = h("button", { class: "secondary", testid: "pilot-report" }, "Open the pilot's report");
+    report.onclick = openReport(report, `/api/admin/pilots/${encodeURIComponent(id)}/report.html`);
+    mount(body, h("p", {}, report), dvBlocks(dvResults(pilot), null));
+  }
+  run.onclick = async () => {
+    run.disabled = true;
+    status.textContent = "Starting the pilot…";
+    try {
+      const pilot = await adminApi.post(`/api/admin/studies/${encodeURIComponent(slug)}/pilots`, { n: Number(n.value), seed: Number(seed.value) });
+      await poll(pilot.pilot_id);
+    } catch (err) {
+      run.disabled = false;
+      status.textContent = err.message;
+    }
+  };
+  return h(
+    "div",
+    { class: "pilot", testid: "pilot" },
+    h("h3", {}, "Simulated pilot"),
+    h("div", { class: "actions" }, h("label", {}, "n ", n), h("label", {}, "seed ", seed), run),
+    status,
+    body,
+  );
+}
+
 export function analysisPanel(slug) {
   const base = `/api/admin/studies/${encodeURIComponent(slug)}/analysis`;
   const body = h("div", {}, h("p", { class: "muted" }, "Loading the analysis…"));
-  const report = h(
-    "button",
-    {
-      class: "secondary",
-      testid: "analysis-report",
-      onclick: async () => {
-        try {
-          const blob = await adminApi.blob(`${base}/report.html`);
-          window.open(URL.createObjectURL(blob), "_blank", "noopener");
-        } catch (err) {
-          report.after(h("span", { class: "message" }, ` ${err.message}`));
-        }
-      },
-    },
-    "Open the full report",
+  const report = h("button", { class: "secondary", testid: "analysis-report" }, "Open the full report");
+  report.onclick = openReport(report, `${base}/report.html`);
+  const real = h("div", { class: "real", testid: "analysis-real" }, h("h3", {}, "Real data"), body);
+  const section = h(
+    "section",
+    { class: "card analysis", testid: "analysis" },
+    h("h2", {}, "Analysis: repeated-measures ANOVA, planner × layout"),
+    h("div", { class: "side-by-side" }, real, pilotPanel(slug)),
   );
-  const section = h("section", { class: "card analysis", testid: "analysis" }, h("h2", {}, "Analysis: repeated-measures ANOVA, planner × layout"), body);
   adminApi
     .get(base)
     .then((result) => {
@@ -183,18 +250,7 @@ export function analysisPanel(slug) {
         body,
         h("p", {}, `Trials used: ${result.trials_used ?? "–"}. `, report),
         (result.notes ?? []).length ? h("ul", { class: "muted" }, result.notes.map((n) => h("li", {}, n))) : null,
-        dvs.map(([dv, r]) =>
-          h(
-            "div",
-            { dataset: { dv } },
-            h("h3", {}, `${dv.replaceAll("_", " ")} (n = ${r.n_subjects})`),
-            effectsTable(r),
-            simpleEffects(r),
-            descriptives(r),
-            authedImage(`${base}/${encodeURIComponent(dv)}.png`, `Interaction plot of ${dv}`),
-            (r.notes ?? []).length ? h("ul", { class: "muted" }, r.notes.map((n) => h("li", {}, n))) : null,
-          ),
-        ),
+        dvBlocks(dvs, base),
       );
     })
     .catch((err) => {

@@ -1,0 +1,78 @@
+"""Simulated pilots of a study, from the dashboard (model participants, never the real data).
+
+    POST /api/admin/studies/{slug}/pilots   {"n": 12, "seed": 0}  → 202 the pilot (status running)
+    GET  /api/admin/pilots/{pilot_id}                              → status, progress, results
+    GET  /api/admin/pilots/{pilot_id}/report.html                  → the report (plots inlined)
+
+The pilot runs `steakhouse pilot` in a child process on a server of its own (services/pilots.py);
+its results have the shape of the study analysis (`results`: DV → ANOVA), so the dashboard shows
+the two side by side. 409 while another pilot runs.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, HTTPException, Request, Response, status
+from pydantic import BaseModel, Field
+
+from steakhouse.server.deps import SessionDep, require_admin
+from steakhouse.server.routes.exports import NO_STORE
+from steakhouse.server.services.pilots import MAX_N, Pilot, PilotBusy, PilotRunner
+from steakhouse.store import studies as study_store
+
+router = APIRouter(prefix="/api/admin", tags=["pilots"], dependencies=[Depends(require_admin)])
+
+
+class PilotCreate(BaseModel):
+    n: int = Field(ge=2, le=MAX_N, description="model participants")
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+
+class PilotPublic(BaseModel):
+    pilot_id: str
+    study: str
+    n: int
+    seed: int
+    status: str
+    participants_done: int
+    error: str | None
+    results: dict[str, Any] | None
+
+
+def get_runner(request: Request) -> PilotRunner:
+    return request.app.state.pilots
+
+
+RunnerDep = Annotated[PilotRunner, Depends(get_runner)]
+
+
+def _pilot(runner: PilotRunner, pilot_id: str) -> Pilot:
+    pilot = runner.pilots.get(pilot_id)
+    if pilot is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no pilot {pilot_id!r}")
+    return pilot
+
+
+@router.post("/studies/{slug}/pilots", response_model=PilotPublic, status_code=status.HTTP_202_ACCEPTED)
+def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner: RunnerDep) -> PilotPublic:
+    if study_store.get_study(session, slug=slug) is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}")
+    try:
+        pilot = runner.start(slug, n=body.n, seed=body.seed)
+    except PilotBusy as exc:
+        raise HTTPException(status.HTTP_409_CONFLICT, detail=str(exc)) from None
+    return PilotPublic(**pilot.public())
+
+
+@router.get("/pilots/{pilot_id}", response_model=PilotPublic)
+def read_pilot(pilot_id: str, runner: RunnerDep) -> PilotPublic:
+    return PilotPublic(**_pilot(runner, pilot_id).public())
+
+
+@router.get("/pilots/{pilot_id}/report.html", response_class=Response)
+def read_pilot_report(pilot_id: str, runner: RunnerDep) -> Response:
+    pilot = _pilot(runner, pilot_id)
+    if pilot.status != "done":
+        raise HTTPException(status.HTTP_409_CONFLICT, detail=f"pilot {pilot_id} is {pilot.status}")
+    return Response(pilot.report_html(), media_type="text/html; charset=utf-8", headers=NO_STORE)

@@ -1,0 +1,143 @@
+"""Simulated pilots started from the dashboard: `steakhouse pilot` in a child process.
+
+A pilot never touches the study's real data: the child runs its own in-process server on a
+temporary SQLite database (bots/pilot.py) and writes the export and report into a folder of its
+own under the data dir. It runs as a separate process so its model participants and engine do
+not share this server's event loop or GIL with the live trials. One pilot at a time per server:
+a pilot is CPU-heavy and a second one would only slow both (and the live trials).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import contextlib
+import json
+import re
+import secrets
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from steakhouse.server.settings import Settings
+
+MAX_N = 200
+# tqdm's progress line on the child's stderr: "pilot paper_2x2:  40%|…| 4/10 [...]".
+_PROGRESS = re.compile(r"(\d+)/(\d+) \[")
+
+
+class PilotBusy(RuntimeError):
+    pass
+
+
+@dataclass
+class Pilot:
+    pilot_id: str
+    study: str
+    n: int
+    seed: int
+    out: Path
+    status: str = "running"  # running | done | failed
+    done: int = 0
+    error: str | None = None
+    result: dict[str, Any] | None = None  # the pilot's `--json` (analyze JSON + n + seed)
+    process: asyncio.subprocess.Process | None = field(default=None, repr=False)
+
+    def public(self) -> dict[str, Any]:
+        results = None
+        if self.result is not None:
+            results = {k: v for k, v in self.result.items() if k not in ("n", "seed")}
+        return {
+            "pilot_id": self.pilot_id,
+            "study": self.study,
+            "n": self.n,
+            "seed": self.seed,
+            "status": self.status,
+            "participants_done": self.done,
+            "error": self.error,
+            "results": results,
+        }
+
+    def report_html(self) -> str:
+        """The pilot's report.html with its plots inlined (self-contained, like the study's)."""
+        page = (self.out / "report.html").read_text(encoding="utf-8")
+        for png in self.out.glob("*.png"):
+            data = base64.b64encode(png.read_bytes()).decode()
+            page = page.replace(f'src="{png.name}"', f'src="data:image/png;base64,{data}"')
+        return page
+
+
+class PilotRunner:
+    def __init__(self, settings: Settings) -> None:
+        self.settings = settings
+        self.pilots: dict[str, Pilot] = {}
+        self._tasks: set[asyncio.Task[None]] = set()
+
+    def running(self) -> Pilot | None:
+        return next((p for p in self.pilots.values() if p.status == "running"), None)
+
+    def start(self, study: str, *, n: int, seed: int) -> Pilot:
+        if self.running() is not None:
+            raise PilotBusy("a pilot is already running on this server; wait for it to finish")
+        pilot_id = f"pl_{secrets.token_hex(6)}"
+        out = self.settings.data_dir / "pilots" / pilot_id
+        pilot = Pilot(pilot_id, study, n, seed, out)
+        self.pilots[pilot_id] = pilot
+        task = asyncio.create_task(self._run(pilot), name=f"pilot-{pilot_id}")
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+        return pilot
+
+    async def _run(self, pilot: Pilot) -> None:
+        command = [
+            sys.executable, "-m", "steakhouse.cli.main", "pilot", "--study", pilot.study,
+            "--n", str(pilot.n), "--seed", str(pilot.seed), "--out", str(pilot.out), "--json",
+            "--studies-dir", str(self.settings.studies_dir),
+        ]
+        try:
+            process = await asyncio.create_subprocess_exec(
+                *command, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE
+            )
+            pilot.process = process
+            stdout, stderr = await asyncio.gather(_read_all(process.stdout), self._follow(pilot, process.stderr))
+            code = await process.wait()
+            if code == 0:
+                pilot.result = json.loads(stdout)
+                pilot.status, pilot.done = "done", pilot.n
+            else:
+                pilot.status = "failed"
+                pilot.error = _last_lines(stderr) or f"steakhouse pilot exited with {code}"
+        except Exception as exc:  # the child could not start or said something unreadable
+            pilot.status, pilot.error = "failed", f"{type(exc).__name__}: {exc}"
+
+    async def _follow(self, pilot: Pilot, stream: asyncio.StreamReader | None) -> str:
+        """The child's stderr, keeping `pilot.done` at the progress bar's count."""
+        text = ""
+        if stream is None:
+            return text
+        while chunk := await stream.read(4096):
+            piece = chunk.decode("utf-8", errors="replace")
+            text = (text + piece)[-20_000:]
+            found = _PROGRESS.findall(piece)
+            if found:
+                pilot.done = int(found[-1][0])
+        return text
+
+    async def stop(self) -> None:
+        for pilot in self.pilots.values():
+            if pilot.process is not None and pilot.process.returncode is None:
+                with contextlib.suppress(ProcessLookupError):
+                    pilot.process.terminate()
+        for task in list(self._tasks):
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await asyncio.wait_for(task, 10)
+
+
+async def _read_all(stream: asyncio.StreamReader | None) -> str:
+    return "" if stream is None else (await stream.read()).decode("utf-8", errors="replace")
+
+
+def _last_lines(text: str, n: int = 5) -> str:
+    lines = [line for line in re.split(r"[\r\n]+", text) if line.strip() and "%|" not in line]
+    return "\n".join(lines[-n:])
