@@ -58,7 +58,10 @@ async def run_bots(
 def summary_lines(reports: list[BotReport]) -> list[str]:
     lines = []
     for r in reports:
-        head = f"{r.name}: {'ok' if r.ok else 'FAILED'} code={r.completion_code} participant={r.participant_id} ({r.seconds:.1f}s)"
+        head = (
+            f"{r.name}: {'ok' if r.ok else 'FAILED'} code={r.completion_code} participant={r.participant_id} "
+            f"({r.seconds:.1f}s)"
+        )
         lines.append(head)
         if r.error:
             lines.append(f"  error: {r.error}")

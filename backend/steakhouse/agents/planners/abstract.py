@@ -212,7 +212,9 @@ class AbstractValuer:
             return "clean" in statuses
         return True
 
-    def _simulate(self, state: WorldState, human_subtask: str | None, human_next: str | None, robot_first: str) -> float:
+    def _simulate(
+        self, state: WorldState, human_subtask: str | None, human_next: str | None, robot_first: str
+    ) -> float:
         k, cfg, lay = self.k, self.cfg, self.k.layout
         h, r = state.agents
         agents = [_Agent(h.pos, h.holding, human_subtask, 0, human_next), _Agent(r.pos, r.holding, robot_first, 0)]

@@ -30,19 +30,44 @@ class Rewards(BaseModel):
 class PlannerConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    n_rollouts: int = Field(4, ge=1, le=256, description="trajectories per robot action and believed subtask (plan, stay, then random)")
-    rollout_depth: int = Field(5, ge=1, le=32, description="length n of each trajectory (a, a1..an-1); >= kb_delay + 1 so that lingering in view can update the modelled KB")
+    n_rollouts: int = Field(
+        4, ge=1, le=256, description="trajectories per robot action and believed subtask (plan, stay, then random)"
+    )
+    rollout_depth: int = Field(
+        5,
+        ge=1,
+        le=32,
+        description="length n of each trajectory (a, a1..an-1); >= kb_delay + 1 so that lingering in view "
+        "can update the modelled KB",
+    )
     explore: float = Field(0.3, ge=0, le=1, description="chance that a continuation step is random rather than planned")
-    abstract_depth: int = Field(12, ge=1, le=60, description="most subtask completions looked ahead in the abstract search")
+    abstract_depth: int = Field(
+        12, ge=1, le=60, description="most subtask completions looked ahead in the abstract search"
+    )
     abstract_horizon: int = Field(60, ge=1, le=400, description="timesteps the abstract look-ahead covers")
     gamma: float = Field(0.97, gt=0, le=1, description="discount per timestep")
-    step_cost: float = Field(0.05, ge=0, description="cost of one robot move or interact (the paper penalises every step); small against the discounting of task rewards")
+    step_cost: float = Field(
+        0.05,
+        ge=0,
+        description="cost of one robot move or interact (the paper penalises every step); small against "
+        "the discounting of task rewards",
+    )
     time_cost: float = Field(0.2, ge=0, description="cost per timestep of a subtask in the abstract search (C)")
-    q_estimate: Literal["mean", "max"] = Field("max", description="Q(b, a) over the continuation rounds: their mean (the paper's expectation over sampled trajectories) or their max (the robot's best continuation)")
+    q_estimate: Literal["mean", "max"] = Field(
+        "max",
+        description="Q(b, a) over the continuation rounds: their mean (the paper's expectation over sampled "
+        "trajectories) or their max (the robot's best continuation)",
+    )
     plan_margin: float = Field(0.5, ge=0, description="Q gain needed to deviate from the plan's next step")
     belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")
     belief_floor: float = Field(0.01, gt=0, lt=0.5, description="least belief a feasible subtask keeps")
-    belief_prior_mix: float = Field(0.7, ge=0, le=1, description="weight of the previous belief vs the motion evidence in the update (the feasibility prior gates both)")
+    belief_prior_mix: float = Field(
+        0.7,
+        ge=0,
+        le=1,
+        description="weight of the previous belief vs the motion evidence in the update (the feasibility "
+        "prior gates both)",
+    )
     fov_degrees: float = Field(120.0, gt=0, le=360, description="the modelled human FOV (fov_aware)")
     kb_delay: int = Field(3, ge=1, description="the modelled acknowledgement delay (fov_aware)")
     budget_ms: float | None = Field(None, gt=0, description="per-decision wall-time budget (needs a caller clock)")
