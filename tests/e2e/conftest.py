@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -25,6 +26,15 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
     "--no-first-run",
+]
+# Software WebGL: SwiftShader through ANGLE (the GPU process must run, so no --disable-gpu).
+# The page itself is composited in software: composited through SwiftShader too, every frame of
+# the whole page costs the GPU process more than the 3D view does (measured: 7 fps against 32
+# for the same scene on the loaded development machine); a real browser composites on its GPU.
+GL_ARGS = [a for a in CHROMIUM_ARGS if a != "--disable-gpu"] + [
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-gpu-compositing",
 ]
 TICK_HZ = 25.0
 E2E_STUDY = """
@@ -98,19 +108,29 @@ def _require_chromium() -> None:
     pytest.skip(message)
 
 
-# Module scope, not session: Playwright's sync API keeps an asyncio loop running in the main
-# thread while it is open, and later tests that call asyncio.run() would then fail.
-@pytest.fixture(scope="module")
-def browser() -> Iterator[object]:
+def _launched(args: list[str]) -> Iterator[object]:
     _require_chromium()
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        chromium = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        chromium = pw.chromium.launch(executable_path=str(CHROMIUM), args=args)
         try:
             yield chromium
         finally:
             chromium.close()
+
+
+# Module scope, not session: Playwright's sync API keeps an asyncio loop running in the main
+# thread while it is open, and later tests that call asyncio.run() would then fail.
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    yield from _launched(CHROMIUM_ARGS)
+
+
+@pytest.fixture(scope="module")
+def gl_browser() -> Iterator[object]:
+    """Chromium with software WebGL (SwiftShader), for the first-person view."""
+    yield from _launched(GL_ARGS)
 
 
 @pytest.fixture(scope="module")
@@ -125,9 +145,10 @@ def e2e_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]
         yield server
 
 
-@pytest.fixture
-def page(browser: object) -> Iterator[object]:
-    """A fresh browser context at 1280x720 (the smallest size the study supports)."""
+@contextmanager
+def new_page(browser: object) -> Iterator[object]:
+    """A fresh browser context at 1280x720 (the smallest size the study supports); the page's
+    uncaught errors collect in `page.js_errors`."""
     context = browser.new_context(viewport={"width": 1280, "height": 720})  # type: ignore[attr-defined]
     page = context.new_page()
     errors: list[str] = []
@@ -137,6 +158,18 @@ def page(browser: object) -> Iterator[object]:
         yield page
     finally:
         context.close()
+
+
+@pytest.fixture
+def page(browser: object) -> Iterator[object]:
+    with new_page(browser) as page:
+        yield page
+
+
+@pytest.fixture
+def gl_page(gl_browser: object) -> Iterator[object]:
+    with new_page(gl_browser) as page:
+        yield page
 
 
 @pytest.fixture(scope="session")

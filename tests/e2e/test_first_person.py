@@ -18,23 +18,14 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from playwright.sync_api import Browser, Page, expect
+from playwright.sync_api import Page, expect
 
-from tests.e2e.conftest import CHROMIUM, CHROMIUM_ARGS, _require_chromium
+from tests.e2e.conftest import _require_chromium
 from tests.e2e.player import play_trial_by_clicking, wait_for_game
 from tests.utils.server import LiveServer, live_server
 
 pytestmark = pytest.mark.browser
 
-# Software WebGL: SwiftShader through ANGLE (the GPU process must run, so no --disable-gpu).
-# The page itself is composited in software: composited through SwiftShader too, every frame
-# of the whole page costs the GPU process more than the 3D view does (measured: 7 fps against
-# 32 at the same scene on this loaded machine); a real browser composites on its GPU.
-GL_ARGS = [a for a in CHROMIUM_ARGS if a != "--disable-gpu"] + [
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-gpu-compositing",
-]
 TICK_HZ = 5.0
 MIN_FPS = 30.0
 FP_STUDY = """
@@ -112,19 +103,6 @@ def save_png(data_url: str, path: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def gl_browser() -> Iterator[Browser]:
-    _require_chromium()
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        chromium = pw.chromium.launch(executable_path=str(CHROMIUM), args=GL_ARGS)
-        try:
-            yield chromium
-        finally:
-            chromium.close()
-
-
-@pytest.fixture(scope="module")
 def fp_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
     _require_chromium()
     root = tmp_path_factory.mktemp("e2efp")
@@ -133,19 +111,6 @@ def fp_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
     (studies / "e2efp.toml").write_text(FP_STUDY, encoding="utf-8")
     with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
         yield server
-
-
-@pytest.fixture
-def gl_page(gl_browser: Browser) -> Iterator[Page]:
-    context = gl_browser.new_context(viewport={"width": 1280, "height": 720})
-    page = context.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.js_errors = errors  # type: ignore[attr-defined]
-    try:
-        yield page
-    finally:
-        context.close()
 
 
 def _check_record(record: list[dict[str, Any]]) -> tuple[int, int]:

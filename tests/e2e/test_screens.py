@@ -21,8 +21,7 @@ from playwright.sync_api import Browser, BrowserContext, Page, Playwright, expec
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-from tests.e2e.conftest import CHROMIUM, CHROMIUM_ARGS, _require_chromium
-from tests.e2e.test_first_person import GL_ARGS
+from tests.e2e.conftest import CHROMIUM, CHROMIUM_ARGS, GL_ARGS, _require_chromium
 from tests.utils.server import LiveServer, live_server
 from tests.utils.slow_proxy import slow_proxy
 

@@ -26,10 +26,11 @@ from steakhouse.analysis.report import document, render_html
 from steakhouse.server.deps import SessionDep, StateDep, require_admin
 from steakhouse.server.services.analysis import (
     DEFAULT_DVS,
-    DEFAULT_WITHIN,
     StudyAnalysis,
+    default_within,
     study_analysis,
 )
+from steakhouse.server.services.catalog import config_of
 from steakhouse.server.services.exports import export_context
 from steakhouse.server.state import AppState
 from steakhouse.store import studies as study_store
@@ -103,12 +104,13 @@ def _analyse(
     include_excluded: bool,
 ) -> StudyAnalysis:
     study = _study(session, slug)
+    version = study_store.current_version(session, study_id=study.id)
     try:
         return study_analysis(
             session,
             study,
             dvs=list(dict.fromkeys(dv or DEFAULT_DVS)),
-            within=list(within or DEFAULT_WITHIN),
+            within=list(within or default_within(config_of(version) if version else None)),
             drop_incomplete=drop_incomplete,
             include_excluded=include_excluded,
         )

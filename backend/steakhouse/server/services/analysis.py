@@ -17,10 +17,23 @@ from steakhouse.server.services.exports import export_context
 from steakhouse.store.export import trial_rows
 from steakhouse.store.export_columns import ExportContext
 from steakhouse.store.models import Study
+from steakhouse.study.config import StudyConfig
 
-# What the dashboard analyses unless asked otherwise: the paper's two DVs, planner × layout.
+# What the dashboard analyses unless asked otherwise: the paper's two DVs, and the study's
+# within-subject factors that vary (planner, layout, and the view when `factors.view` has
+# several levels; see `default_within`), planner × layout when none does.
 DEFAULT_DVS: tuple[str, ...] = ("kb_gap_mean", "interruptions")
 DEFAULT_WITHIN: tuple[str, ...] = ("planner", "layout")
+
+
+def default_within(config: StudyConfig | None) -> list[str]:
+    """The study's within-subject factors with two or more levels, as trials.csv columns."""
+    if config is None:
+        return list(DEFAULT_WITHIN)
+    factors = {"planner": config.factors.planner, "layout": config.factors.layout, "view": config.factors.view or ()}
+    varied = [name for name, levels in factors.items() if len(levels) > 1]
+    # Nothing varies: ask for planner x layout anyway, and the analysis says why it cannot run.
+    return varied or list(DEFAULT_WITHIN)
 
 
 @dataclass(frozen=True)
