@@ -12,7 +12,13 @@ export async function viewFactory(detail) {
     const view = new FirstPersonView(canvas, { container, fovDegrees: detail.fov_degrees, rememberSeen: Boolean(detail.remember_seen) });
     vrButton(container, view, { onError: onMessage });
     // Debug hook for the browser tests and for researchers checking a study: what is drawn.
-    window.__fpvScene = () => ({ drawn: view.drawn(), eyes: view.eyes(), frames: view.frames });
+    const hook = () => ({ drawn: view.drawn(), eyes: view.eyes(), frames: view.frames });
+    window.__fpvScene = hook;
+    const destroy = view.destroy.bind(view);
+    view.destroy = () => {
+      if (window.__fpvScene === hook) delete window.__fpvScene; // a later top-down trial has none
+      destroy();
+    };
     return view;
   };
 }
