@@ -39,7 +39,8 @@ from typing import Any
 
 import httpx
 from steakhouse.bots.participant import ModelParticipant, TrialReport
-from steakhouse.server.game.metrics import as_bool, percentile
+from steakhouse.server.game.metrics import percentile
+from steakhouse.sim.cells import as_bool
 
 REPO = Path(__file__).resolve().parents[1]
 LATENESS_TARGET_MS = 20.0

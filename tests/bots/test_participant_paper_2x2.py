@@ -11,6 +11,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from steakhouse.agents.context import kitchen
 from steakhouse.bots.participant import ModelParticipant
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.state import WorldState, initial_state
@@ -62,7 +63,7 @@ def test_a_bot_plays_paper_2x2_from_entry_to_completion_code(paper_server: LiveS
             assert key in detail["metrics"], key
         assert detail["metrics"]["timesteps"] == len(rows) == played.end["summary"]["timesteps"]
         layout = resolve_layout(detail["layout"])
-        assert replay(layout, detail["seed"], rows).ok
+        assert replay(kitchen(layout), detail["seed"], rows).ok
         frames = bot.frames[played.trial_id]
         assert frames and frames[-1]["status"] == "done"
         for frame in frames:

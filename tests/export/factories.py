@@ -63,7 +63,7 @@ def payload(tick: int, rng: random.Random, *, last: bool, orders_left: int) -> d
         "human_action": rng.choice(["up", "down", "left", "right", "stay", "interact"]),
         "robot_action": rng.choice(["up", "stay", "interact"]),
         "interrupt": interrupt,
-        "subtask": subtask,
+        "human_subtask": subtask,
         "subtask_picked": subtask if rng.random() < 0.2 else None,
         "subtask_outcome": None if subtask is None else "active",
         "subtask_after": subtask,

@@ -14,7 +14,7 @@ def _row(tick: int, **kw: Any) -> dict[str, Any]:
     base = {
         "tick": tick,
         "interrupt": False,
-        "subtask": None,
+        "human_subtask": None,
         "subtask_picked": None,
         "kb_gap": 0,
         "robot_in_fov": False,
@@ -30,12 +30,12 @@ def _row(tick: int, **kw: Any) -> dict[str, Any]:
 
 
 ROWS = [
-    _row(0, subtask="pickup_meat", subtask_picked="pickup_meat", kb_gap=1, planner_ms=2.0),
-    _row(1, subtask="pickup_meat", kb_gap=3, robot_in_fov=True, planner_ms=4.0),
+    _row(0, human_subtask="pickup_meat", subtask_picked="pickup_meat", kb_gap=1, planner_ms=2.0),
+    _row(1, human_subtask="pickup_meat", kb_gap=3, robot_in_fov=True, planner_ms=4.0),
     _row(2, interrupt=True, kb_gap=2, deadline_miss=True, planner_ms=None, lateness_ms=7.0),
-    _row(3, subtask="pickup_onion", subtask_picked="pickup_onion", robot_in_fov=True, planner_ms=6.0,
+    _row(3, human_subtask="pickup_onion", subtask_picked="pickup_onion", robot_in_fov=True, planner_ms=6.0,
          pauses=[{"seconds": 2.5}]),
-    _row(4, subtask="pickup_meat", subtask_picked="pickup_meat", delivered=2, orders_left=0,
+    _row(4, human_subtask="pickup_meat", subtask_picked="pickup_meat", delivered=2, orders_left=0,
          end_reason="completed", planner_ms=8.0, lateness_ms=1.5),
 ]
 

@@ -45,7 +45,7 @@ def test_a_greedy_trial_completes_and_replays(practice: Kitchen) -> None:
     assert runner.end_reason == "completed" and rows[-1]["done"]
     assert [r["tick"] for r in rows] == list(range(len(rows)))
     json.dumps(rows)  # every row is JSON as stored
-    result = replay(practice.layout, 11, json.loads(json.dumps(rows)))
+    result = replay(practice, 11, json.loads(json.dumps(rows)))
     assert result.ok and result.final == runner.state
 
 
@@ -54,17 +54,17 @@ def test_replay_detects_a_changed_action(practice: Kitchen) -> None:
     moved = next(i for i, r in enumerate(rows) if r["robot_action"] in ("up", "down", "left", "right"))
     tampered = [dict(r) for r in rows]
     tampered[moved]["robot_action"] = "stay"
-    result = replay(practice.layout, 5, tampered)
+    result = replay(practice, 5, tampered)
     assert not result.ok and result.mismatches[0].tick == moved and result.mismatches[0].what == "digest"
 
 
 def test_replay_rederives_the_human_subtask_step(practice: Kitchen) -> None:
     rows = _play(TrialRunner(practice, seed=6, max_ticks=250), make_policy("greedy", practice), ticks=30)
-    i = next(i for i, r in enumerate(rows) if r["subtask"] and r["human_action"] != "interact")
+    i = next(i for i, r in enumerate(rows) if r["human_subtask"] and r["human_action"] != "interact")
     tampered = [dict(r) for r in rows]
     tampered[i]["human_action"] = "interact"
     tampered[i].pop("digest")
-    result = replay(practice.layout, 6, tampered, stop_at_first_mismatch=False)
+    result = replay(practice, 6, tampered, stop_at_first_mismatch=False)
     assert result.mismatches[0].what == "human_action" and result.mismatches[0].tick == i
 
 
@@ -86,7 +86,7 @@ def test_interrupt_cancels_the_subtask_and_is_one_input_per_tick(practice: Kitch
     assert move.action == Action.DOWN and move.interrupt and move.subtask is None
     assert move.picked == "pickup_meat"
     row = runner.advance(move, runner.robot_move(None))
-    assert row["interrupt"] and row["human_action"] == "down" and row["subtask"] is None
+    assert row["interrupt"] and row["human_action"] == "down" and row["human_subtask"] is None
     # The next tick has no input left: the human stays.
     nxt = runner.human_move()
     assert nxt.action == Action.STAY and not nxt.interrupt

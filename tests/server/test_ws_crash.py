@@ -62,7 +62,7 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
         assert seen - TICK_HZ * 1.0 <= kept["last_tick"] <= seen + 1
         assert [r["tick"] for r in rows] == list(range(kept["last_tick"]))
         layout = resolve_layout(kept["layout"])
-        assert replay(layout, kept["seed"], rows).ok
+        assert replay(kitchen(layout), kept["seed"], rows).ok
 
         async def resume() -> tuple[int, dict | None, int]:
             ws = await open_socket(trial_ws(second, trial, entry["token"]))
@@ -80,7 +80,7 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
         assert [r["tick"] for r in all_rows] == list(range(len(all_rows)))
         # Everything before the crash is unchanged, and the whole trial re-simulates.
         assert all_rows[: len(rows)] == rows
-        assert replay(layout, kept["seed"], all_rows).ok
+        assert replay(kitchen(layout), kept["seed"], all_rows).ok
         reasons = [p["reason"] for r in all_rows for p in r.get("pauses", [])]
         assert "server_restart" in reasons
         assert done["metrics"]["memory_restored"] is True

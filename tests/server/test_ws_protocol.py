@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+from steakhouse.agents.context import kitchen
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.sim.replay import replay
 
@@ -172,7 +173,7 @@ def test_disconnect_pauses_and_reconnect_resumes_at_the_same_tick(ws_server: Liv
     pause = next(p for r in rows for p in r.get("pauses", []))
     assert pause["reason"] == "disconnect" and pause["tick"] == resumed["tick"] and pause["seconds"] >= 1.0
     detail = admin_trial(ws_server, trial)
-    assert replay(resolve_layout(detail["layout"]), detail["seed"], rows).ok
+    assert replay(kitchen(resolve_layout(detail["layout"])), detail["seed"], rows).ok
 
 
 def test_past_the_grace_window_the_trial_is_abandoned_with_its_data(ws_server: LiveServer) -> None:

@@ -143,12 +143,12 @@ def test_check_replay_reproduces_and_catches_tampering() -> None:
     k = kitchen(LAYOUTS["u_shaped_3"])
     result = run_episode(k, make_policy("greedy", k, {}), 2, record=True)
     assert result.trajectory is not None
-    final = check_replay(k.layout, result.trajectory, result.digest)
+    final = check_replay(k, 2, result.trajectory, result.digest)
     assert final.done and final.tick == result.timesteps
     tampered = [dict(r) for r in result.trajectory]
-    i = next(i for i, r in enumerate(tampered) if r["robot"] != "stay")
-    tampered[i]["robot"] = "stay"
+    i = next(i for i, r in enumerate(tampered) if r["robot_action"] != "stay")
+    tampered[i]["robot_action"] = "stay"
     with pytest.raises(CheckError, match=r"replay diverged|different digest"):
-        check_replay(k.layout, tampered, result.digest)
+        check_replay(k, 2, tampered, result.digest)
     with pytest.raises(CheckError, match="different digest"):
-        check_replay(k.layout, result.trajectory, "0" * 64)
+        check_replay(k, 2, result.trajectory, "0" * 64)

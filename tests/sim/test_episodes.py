@@ -10,9 +10,9 @@ import pytest
 from steakhouse.agents.context import kitchen
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import available_layouts, resolve_layout, sim_set
-from steakhouse.domain.state import WorldState
+from steakhouse.domain.state import WorldState, state_digest
 from steakhouse.sim.checks import check_replay
-from steakhouse.sim.episode import run_episode, state_digest
+from steakhouse.sim.episode import run_episode
 
 SIM_SET = [lay.name for lay in sim_set()]
 SEEDS = range(10)
@@ -32,10 +32,11 @@ def test_greedy_robot_and_simulated_human_finish_every_order(name: str) -> None:
         assert result.completed, f"{name} seed {seed}: {result.timesteps} timesteps, not done"
         assert result.timesteps < layout.horizon
         assert result.trajectory is not None and len(result.trajectory) == result.timesteps
-        final = check_replay(layout, result.trajectory, result.digest)
+        final = check_replay(k, seed, result.trajectory, result.digest)
         # N orders means N deliveries, and the episode stops at the last one.
         assert final.delivered == layout.orders == final.orders and final.done
-        assert not WorldState.from_dict(result.trajectory[-1]["state"]).done
+        assert WorldState.from_dict(result.trajectory[-1]["state"]) == final  # rows hold the state after
+        assert not WorldState.from_dict(result.trajectory[-2]["state"]).done
 
 
 def test_same_seed_same_trajectory_other_seed_another() -> None:

@@ -204,6 +204,4 @@ class GreedyHuman:
 
     def observe(self, mind: HumanMind, state: WorldState, events: tuple[Event, ...]) -> HumanMind:
         """Update the KB from the state after a step (and the human's own interactions)."""
-        km = self.kitchen.knowledge
-        kb = km.perfect(state) if self.perfect else km.update(mind.kb, state, events)
-        return replace(mind, kb=kb)
+        return replace(mind, kb=self.kitchen.knowledge.observe(mind.kb, state, events, perfect=self.perfect))

@@ -14,7 +14,9 @@ Episode end: when `state.done` (all orders delivered). The horizon lives outside
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from typing import Any
 
 from steakhouse.domain import tiles
 from steakhouse.domain.layout import Layout, Pos
@@ -31,6 +33,23 @@ class Event:
     agent: int | None  # None for things that happen by themselves (steak_ready)
     obj: str | None = None
     pos: Pos | None = None
+
+
+def event_to_dict(event: Event) -> dict[str, Any]:
+    return {
+        "kind": event.kind,
+        "agent": event.agent,
+        "obj": event.obj,
+        "pos": list(event.pos) if event.pos is not None else None,
+    }
+
+
+def event_from_dict(d: Mapping[str, Any]) -> Event:
+    pos = d.get("pos")
+    agent = d.get("agent")
+    return Event(
+        str(d["kind"]), None if agent is None else int(agent), d.get("obj"), (int(pos[0]), int(pos[1])) if pos else None
+    )
 
 
 def _index(layout: Layout, char: str, pos: Pos) -> int:
@@ -168,4 +187,4 @@ def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> t
     return after, tuple(events)
 
 
-__all__ = ["HUMAN", "ROBOT", "Event", "step"]
+__all__ = ["HUMAN", "ROBOT", "Event", "event_from_dict", "event_to_dict", "step"]

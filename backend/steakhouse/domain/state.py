@@ -6,6 +6,9 @@ so a state is a handful of small tuples and hashing it is cheap.
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from enum import IntEnum
 from typing import Any
@@ -147,3 +150,16 @@ def initial_state(layout: Layout) -> WorldState:
         sinks=(None,) * len(layout.positions(tiles.SINK)),
         orders=layout.orders,
     )
+
+
+def state_digest(state: WorldState) -> str:
+    """A stable hash of a state (Python's hash() is salted per process): the per-tick digest."""
+    return hashlib.sha256(json.dumps(state.to_dict(), sort_keys=True).encode()).hexdigest()
+
+
+def chain_digest(digests: Iterable[str]) -> str:
+    """One hash over a run's per-tick digests, in tick order: the digest of a whole episode."""
+    hasher = hashlib.sha256()
+    for digest in digests:
+        hasher.update(digest.encode())
+    return hasher.hexdigest()

@@ -95,6 +95,7 @@ class FovTable:
                     ):
                         m[cy, cx] = True
         self._sets: dict[tuple[Pos, int], frozenset[Pos]] = {}
+        self._ordered: dict[tuple[Pos, int], tuple[Pos, ...]] = {}
 
     def visible(self, pos: Pos, facing: Pos, tile: Pos) -> bool:
         return bool(self.mask[pos[1], pos[0], FACING_INDEX[facing], tile[1], tile[0]])
@@ -109,6 +110,15 @@ class FovTable:
             ys, xs = np.nonzero(self.mask[pos[1], pos[0], key[1]])
             found = frozenset(zip(xs.tolist(), ys.tolist(), strict=True))
             self._sets[key] = found
+        return found
+
+    def ordered(self, pos: Pos, facing: Pos) -> tuple[Pos, ...]:
+        """The visible tiles in reading order (row by row): what a tick records and a frame shows."""
+        key = (pos, FACING_INDEX[facing])
+        found = self._ordered.get(key)
+        if found is None:
+            found = tuple(sorted(self.tiles(pos, facing), key=lambda p: (p[1], p[0])))
+            self._ordered[key] = found
         return found
 
 

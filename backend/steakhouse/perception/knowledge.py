@@ -100,6 +100,7 @@ class KnowledgeModel:
             raise ValueError(f"kb_delay must be >= 1, got {kb_delay}")
         self.layout, self.fov, self.delay = layout, fov, kb_delay
         self.vars = variables(layout)
+        self.keys = tuple(v.key for v in self.vars)
         # The robot variable is last (variables() appends it); stations have fixed positions.
         self._station_index = {v.pos: i for i, v in enumerate(self.vars) if v.pos is not None}
         self._station_views: dict[tuple[Pos, Pos], tuple[bool, ...]] = {}
@@ -167,6 +168,12 @@ class KnowledgeModel:
             if streak[i] >= self.delay:
                 values[i] = status
         return KnowledgeBase(tuple(values), tuple(seen), tuple(streak))
+
+    def observe(
+        self, kb: KnowledgeBase, state: WorldState, events: tuple[Event, ...] = (), *, perfect: bool = False
+    ) -> KnowledgeBase:
+        """The human's KB after a step: `update`, or the world itself for a fully perceiving human."""
+        return self.perfect(state) if perfect else self.update(kb, state, events)
 
     def gap(self, kb: KnowledgeBase, state: WorldState) -> int:
         return kb_gap(kb, self.statuses(state))

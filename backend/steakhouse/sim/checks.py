@@ -9,10 +9,9 @@ use them, and so can a researcher who adds a layout or a planner.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import pickle
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import FrozenInstanceError
 from typing import Any
 
@@ -23,8 +22,9 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.domain.layout import Layout
 from steakhouse.domain.rules import Event, step
 from steakhouse.domain.seeding import make_rng
-from steakhouse.domain.state import ACTIONS, Action, WorldState, initial_state
-from steakhouse.sim.episode import EpisodeResult, run_episode, state_digest
+from steakhouse.domain.state import ACTIONS, Action, WorldState, initial_state, state_digest
+from steakhouse.sim.episode import EpisodeResult, run_episode
+from steakhouse.sim.replay import replay
 
 
 class CheckError(AssertionError):
@@ -137,32 +137,33 @@ def check_episode_determinism(kitchen: Kitchen, policy: RobotPolicy, seed: int, 
     return a
 
 
-def check_replay(layout: Layout, trajectory: Sequence[dict[str, Any]], digest: str | None = None) -> WorldState:
-    """Re-step a recorded trajectory (run_episode(record=True)) from its first state.
-
-    Every recorded state must be reproduced by stepping the recorded actions, the record must be
-    JSON, and, given the episode's digest, the hash over the replayed states must match it.
-    Returns the final state.
-    """
+def check_replay(
+    kitchen: Kitchen,
+    seed: int,
+    rows: Sequence[Mapping[str, Any]],
+    digest: str | None = None,
+    *,
+    perfect_kb: bool = False,
+) -> WorldState:
+    """Replay recorded tick rows (run_episode(record=True), a trial's events) with the one
+    replayer: the rows must be JSON, every stored digest, KB and human action must be
+    reproduced, and, given the episode's digest, the chain over the replayed ticks must match.
+    Returns the final state."""
     try:
-        json.dumps(list(trajectory))
+        json.dumps(list(rows))
     except (TypeError, ValueError) as exc:
-        _fail(f"trajectory is not JSON: {exc}")
-    if not trajectory:
-        _fail("empty trajectory")
-    state = WorldState.from_dict(trajectory[0]["state"])
-    if state != initial_state(layout):
-        _fail("trajectory does not start from the layout's initial state")
-    hasher = hashlib.sha256()  # the same chain run_episode builds
-    for i, row in enumerate(trajectory):
-        recorded = WorldState.from_dict(row["state"])
-        if recorded != state:
-            _fail(f"replay diverged at tick {state.tick} (record {i}): {recorded} != {state}")
-        state, _ = step(layout, state, (Action.parse(row["human"]), Action.parse(row["robot"])))
-        hasher.update(state_digest(state).encode())
-    if digest is not None and hasher.hexdigest() != digest:
-        _fail("the replayed states hash to a different digest than the episode's")
-    return state
+        _fail(f"rows are not JSON: {exc}")
+    if not rows:
+        _fail("no rows to replay")
+    result = replay(kitchen, seed, rows, perfect_kb=perfect_kb)
+    if not result.ok:
+        first = result.mismatches[0]
+        _fail(f"replay diverged at tick {first.tick}: {first.what} {first.found!r} != {first.expected!r}")
+    if len(result.ticks) != len(rows):
+        _fail(f"replayed {len(result.ticks)} of {len(rows)} rows")
+    if digest is not None and result.digest != digest:
+        _fail("the replayed ticks hash to a different digest than the episode's")
+    return result.final
 
 
 __all__ = [

@@ -7,10 +7,8 @@ wall-clock budget is given, so runs replay bit for bit.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -18,14 +16,10 @@ import numpy as np
 from steakhouse.agents.base import Budget, RobotPolicy
 from steakhouse.agents.context import Kitchen
 from steakhouse.agents.human_model import GreedyHuman
-from steakhouse.domain.rules import step
 from steakhouse.domain.seeding import make_rng
-from steakhouse.domain.state import Action, WorldState, initial_state
-
-
-def state_digest(state: WorldState) -> str:
-    """A stable hash of a state (Python's hash() is salted per process)."""
-    return hashlib.sha256(json.dumps(state.to_dict(), sort_keys=True).encode()).hexdigest()
+from steakhouse.domain.state import chain_digest, initial_state
+from steakhouse.sim.measures import trial_measures
+from steakhouse.sim.tick import advance
 
 
 @dataclass
@@ -42,8 +36,16 @@ class EpisodeResult:
     robot_in_fov: int  # ticks the robot stood inside the human's FOV
     human_subtask_changes: int
     decision_ms: list[float] = field(default_factory=list)
-    digest: str = ""  # hash over every state of the episode
-    trajectory: list[dict[str, Any]] | None = None
+    digest: str = ""  # chain_digest over the per-tick digests of the episode
+    trajectory: list[dict[str, Any]] | None = None  # the tick rows (Tick.to_row() + robot_info)
+    interruptions: int = 0
+    interruption_rate: float | None = None  # interruptions per 100 timesteps
+    redundant_actions: int = 0
+
+    @property
+    def actions(self) -> int:
+        """The paper's total low-level actions: both agents' non-stay actions."""
+        return self.robot_actions + self.human_actions
 
     def summary(self) -> dict[str, Any]:
         ms = np.asarray(self.decision_ms) if self.decision_ms else np.zeros(1)
@@ -55,6 +57,10 @@ class EpisodeResult:
             "completed": self.completed,
             "robot_actions": self.robot_actions,
             "human_actions": self.human_actions,
+            "actions": self.actions,
+            "interruptions": self.interruptions,
+            "interruption_rate": self.interruption_rate,
+            "redundant_actions": self.redundant_actions,
             "kb_gap_mean": round(self.kb_gap_mean, 6),
             "kb_gap_max": self.kb_gap_max,
             "robot_in_fov": self.robot_in_fov,
@@ -77,6 +83,8 @@ def run_episode(
     budget_seconds: float | None = None,
     record: bool = False,
 ) -> EpisodeResult:
+    """One episode through the tick core; its measures come from its rows (sim/measures.py).
+    `record` keeps the rows (with the robot's decision info) as `trajectory`, for replay."""
     layout = kitchen.layout
     horizon = horizon or layout.horizon
     human = GreedyHuman(kitchen, perfect_perception=perfect_human)
@@ -84,49 +92,49 @@ def run_episode(
     mind = human.initial(state)
     memory = robot.initial_memory(state)
     events: tuple = ()
-    digest = hashlib.sha256()
-    gaps: list[int] = []
+    rows: list[dict[str, Any]] = []
+    digests: list[str] = []
     times: list[float] = []
-    robot_actions = human_actions = in_fov = changes = 0
-    last_subtask: str | None = None
-    trajectory: list[dict[str, Any]] | None = [] if record else None
     budget = Budget(seconds=budget_seconds, clock=clock) if budget_seconds else None
     while not state.done and state.tick < horizon:
         h_action, mind = human.act(mind, state, make_rng(seed, "human", state.tick))
-        if last_subtask is not None and mind.subtask != last_subtask:
-            changes += 1
-        last_subtask = mind.subtask
         t0 = clock() if clock else 0.0
         decision = robot.decide(state, memory, events, make_rng(seed, "robot", state.tick), budget)
         if clock:
             times.append((clock() - t0) * 1000.0)
         memory = decision.memory
-        if trajectory is not None:
-            trajectory.append(
-                {"state": state.to_dict(), "human": h_action.label, "robot": decision.action.label,
-                 "subtask": mind.subtask, "info": decision.info}
-            )
-        state, events = step(layout, state, (h_action, decision.action))
-        mind = human.observe(mind, state, events)
-        robot_actions += decision.action != Action.STAY
-        human_actions += h_action != Action.STAY
-        gap = kitchen.knowledge.gap(mind.kb, state)
-        gaps.append(gap)
-        in_fov += kitchen.knowledge.fov.visible(state.human.pos, state.human.facing, state.robot.pos)
-        digest.update(state_digest(state).encode())
+        tick = advance(
+            kitchen,
+            state,
+            mind.kb,
+            (h_action, decision.action),
+            human_subtask=mind.subtask,
+            interrupt=mind.interrupted,
+            perfect_kb=perfect_human,
+        )
+        state, events, mind = tick.state, tick.events, replace(mind, kb=tick.kb)
+        row = tick.to_row()
+        if record:
+            row["robot_info"] = decision.info
+        rows.append(row)
+        digests.append(tick.digest)
+    m = trial_measures(rows)
     return EpisodeResult(
         layout=layout.name,
         planner=robot.name,
         seed=seed,
-        timesteps=state.tick,
-        completed=state.done,
-        robot_actions=robot_actions,
-        human_actions=human_actions,
-        kb_gap_mean=float(np.mean(gaps)) if gaps else 0.0,
-        kb_gap_max=max(gaps, default=0),
-        robot_in_fov=in_fov,
-        human_subtask_changes=changes,
+        timesteps=m["timesteps"],
+        completed=m["completed"],
+        robot_actions=m["robot_actions"],
+        human_actions=m["human_actions"],
+        kb_gap_mean=m["kb_gap_mean"] or 0.0,
+        kb_gap_max=m["kb_gap_max"] or 0,
+        robot_in_fov=m["robot_in_fov_ticks"],
+        human_subtask_changes=m["subtask_changes"],
         decision_ms=times,
-        digest=digest.hexdigest(),
-        trajectory=trajectory,
+        digest=chain_digest(digests),
+        trajectory=rows if record else None,
+        interruptions=m["interruptions"],
+        interruption_rate=m["interruption_rate"],
+        redundant_actions=m["redundant_actions"],
     )

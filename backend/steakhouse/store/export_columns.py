@@ -365,10 +365,11 @@ EVENT_PAYLOAD_COLUMNS: tuple[Column, ...] = (
     Column(
         "interrupt",
         "boolean",
-        "true when the human's action was a direct command (arrow keys / interact) rather than "
-        "a step of a picked subtask.",
+        "true when the human abandoned or changed its subtask before finishing it: a direct "
+        "command (arrow keys / interact; then human_subtask is empty), or a new subtask picked "
+        "while the current one was unfinished.",
     ),
-    Column("subtask", "text", "Subtask that produced the human's action (empty: none)."),
+    Column("human_subtask", "text", "Subtask that produced the human's action (empty: none)."),
     Column("subtask_picked", "text", "Subtask the participant picked since the previous tick."),
     Column(
         "subtask_outcome", "text", "Progress of that subtask after the step (active, done, …)."
@@ -404,6 +405,11 @@ EVENT_TAIL_COLUMNS: tuple[Column, ...] = (
     Column("end_reason", "text", "Why the trial ended (last tick only)."),
     Column("digest", "text", "Hash of the world state after the step (replay check)."),
     Column("kb", "json", "The human's KB after the step: variable → believed value."),
+    Column(
+        "kb_watch",
+        "json",
+        "KB variables in view but not yet acknowledged: variable → [status seen, ticks seen].",
+    ),
     Column("fov", "json", "Tiles in the human's FOV after the step, as [[x, y], …]."),
     Column("events", "json", "Domain events of the step (pickups, deliveries, …)."),
     Column("robot_info", "json", "Planner diagnostics: belief over the human's subtask, plan, …"),

@@ -73,7 +73,7 @@ def agent_entry(agent: AgentState, subtask: str | None) -> dict[str, Any]:
 def visible_tiles(fov: FovTable, state: WorldState) -> list[Pos]:
     """The human's FOV at this state, in reading order (row by row)."""
     human = state.human
-    return sorted(fov.tiles(human.pos, human.facing), key=lambda p: (p[1], p[0]))
+    return list(fov.ordered(human.pos, human.facing))
 
 
 def participant_frame(

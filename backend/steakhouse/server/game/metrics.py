@@ -1,15 +1,14 @@
-"""Per-trial metrics computed from the per-tick event rows (pure).
+"""Per-trial metrics of a live trial, computed from its stored event rows (pure).
 
 Rows are plain mappings: the events-table payloads as the game loop wrote them, or rows read
 back from events.csv (where every cell is a string: "True", "0.5", ""), so the exports can
-recompute exactly what the server stored. Definitions:
+recompute exactly what the server stored. The shared measures (timesteps, completed,
+interruptions, interruption_rate, redundant_actions, actions, KB gap, robot in FOV, …) are
+`steakhouse.sim.measures.trial_measures`, the function simulation uses too; added here is what
+only a live trial has:
 
-- timesteps: ticks played; completed: every order delivered; delivered / orders_left at the end
-- interruptions: ticks whose human action was a direct (interrupt) action
-- subtask_picks: subtasks the participant picked; subtask_changes: ticks where the subtask
-  driving the human differs from the last one that drove it (the simulator's definition)
-- kb_gap_mean / kb_gap_max: the human's KB gap after each step
-- robot_in_fov_ticks / robot_in_fov_fraction: ticks the robot stood in the human's FOV
+- end_reason: why the trial ended (last row)
+- subtask_picks: subtasks the participant picked
 - planner_ms_p50 / _p95: answered decisions, submit to answer; deadline_misses: decisions that
   were not answered in time (the robot made its fallback move)
 - lateness_ms_p50 / _p99 / _max: how late each tick ran against its schedule
@@ -18,45 +17,12 @@ recompute exactly what the server stored. Definitions:
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-
-def as_bool(value: Any) -> bool:
-    if isinstance(value, str):
-        return value.strip().lower() in ("1", "true", "yes", "t")
-    return bool(value)
-
-
-def as_float(value: Any) -> float | None:
-    if value is None or (isinstance(value, str) and not value.strip()):
-        return None
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        return None
-    return number if math.isfinite(number) else None
-
-
-def as_text(value: Any) -> str | None:
-    if value is None:
-        return None
-    text = str(value)
-    return text if text.strip() else None
-
-
-def as_records(value: Any) -> list[Mapping[str, Any]]:
-    """A list of JSON objects, given as a list or as its JSON text (a CSV cell)."""
-    if isinstance(value, str) and value.strip().startswith("["):
-        try:
-            value = json.loads(value)
-        except json.JSONDecodeError:
-            return []
-    if isinstance(value, list):
-        return [v for v in value if isinstance(v, Mapping)]
-    return []
+from steakhouse.sim.cells import as_bool, as_float, as_records, as_text
+from steakhouse.sim.measures import trial_measures
 
 
 def percentile(values: list[float], q: float) -> float | None:
@@ -75,25 +41,12 @@ def _round(value: float | None, digits: int = 3) -> float | None:
 
 def trial_metrics(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     ordered = sorted(rows, key=lambda r: int(float(r["tick"])))
-    gaps: list[float] = []
     planner: list[float] = []
     lateness: list[float] = []
-    interruptions = picks = changes = misses = in_fov = 0
-    last_subtask: str | None = None
-    pauses = 0
+    picks = misses = pauses = 0
     paused_s = 0.0
     for row in ordered:
-        interruptions += as_bool(row.get("interrupt"))
         picks += as_text(row.get("subtask_picked")) is not None
-        subtask = as_text(row.get("subtask"))
-        if subtask is not None:
-            if last_subtask is not None and subtask != last_subtask:
-                changes += 1
-            last_subtask = subtask
-        gap = as_float(row.get("kb_gap"))
-        if gap is not None:
-            gaps.append(gap)
-        in_fov += as_bool(row.get("robot_in_fov"))
         if as_bool(row.get("deadline_miss")):
             misses += 1
         else:
@@ -106,23 +59,11 @@ def trial_metrics(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         for pause in as_records(row.get("pauses")):
             pauses += 1
             paused_s += as_float(pause.get("seconds")) or 0.0
-    n = len(ordered)
     last = ordered[-1] if ordered else {}
-    orders_left = as_float(last.get("orders_left"))
-    delivered = as_float(last.get("delivered"))
     return {
-        "timesteps": n,
-        "completed": bool(ordered) and orders_left == 0,
-        "delivered": int(delivered) if delivered is not None else 0,
-        "orders_left": int(orders_left) if orders_left is not None else None,
+        **trial_measures(ordered),
         "end_reason": as_text(last.get("end_reason")),
-        "interruptions": interruptions,
         "subtask_picks": picks,
-        "subtask_changes": changes,
-        "kb_gap_mean": _round(sum(gaps) / len(gaps), 6) if gaps else None,
-        "kb_gap_max": int(max(gaps)) if gaps else None,
-        "robot_in_fov_ticks": in_fov,
-        "robot_in_fov_fraction": _round(in_fov / n, 6) if n else None,
         "planner_ms_p50": _round(percentile(planner, 50)),
         "planner_ms_p95": _round(percentile(planner, 95)),
         "deadline_misses": misses,

@@ -17,6 +17,7 @@ from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from steakhouse.domain.state import state_digest
 from steakhouse.server.game.connection import CLOSE_CONFLICT, CLOSE_FORBIDDEN, CLOSE_NOT_FOUND, CLOSE_UNAUTHORIZED
 from steakhouse.server.game.metrics import participant_summary, trial_metrics
 from steakhouse.server.game.planner_pool import PolicySpec
@@ -27,7 +28,6 @@ from steakhouse.server.services.auth import authorize_trial
 from steakhouse.server.services.catalog import config_of
 from steakhouse.server.services.trial_params import TrialRuntime, trial_runtime
 from steakhouse.server.settings import Settings
-from steakhouse.sim.episode import state_digest
 from steakhouse.sim.replay import replay
 from steakhouse.store import leases
 from steakhouse.store import studies as study_store
@@ -244,7 +244,7 @@ class TrialStorage:
         if snap:
             runner = fresh
             runner.restore(snap)
-            result = replay(runner.layout, runtime.seed, rows, paths=runner.kitchen.paths)
+            result = replay(runner.kitchen, runtime.seed, rows)
             if result.ok and state_digest(result.final) == snap.get("digest") == state_digest(runner.state):
                 current = dict(snap.get("paused") or {"reason": "server_restart", "started_at": snap.get("saved_at")})
                 current["tick"] = runner.state.tick

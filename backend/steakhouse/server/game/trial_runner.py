@@ -5,12 +5,15 @@ stores the rows it returns. Per tick:
 
 1. the human's action: a queued interrupt if there is one (it cancels the current subtask),
    else the next step of the chosen subtask's shortest path (seeded by make_rng(seed, "human",
-   tick)), else stay. One input per tick and no backlog: a newer input replaces an unused one;
+   tick)), else stay. One input per tick and no backlog: a newer input replaces an unused one.
+   The tick's `interrupt` is true when an interrupt move is applied, or when the participant
+   picked a new subtask while the current one was unfinished (the shared measures' definition);
 2. the robot's action: the planner's answer for this state, or, when it missed the deadline,
    the next step of its last subtask (when the planner named one) or stay;
-3. one engine step, the human's KB update (the KB gap metric), the subtask's progress;
-4. a row for the events table: both actions, the inputs, the state after the step and its
-   digest (for sim/replay.py), FOV tiles, KB and gap, robot diagnostics and timings.
+3. one step of the tick core (sim/tick.py: engine step, KB update, KB gap, FOV, digest,
+   the subtask's progress);
+4. a row for the events table: the tick's row (`Tick.to_row()`) with the participant's inputs,
+   robot diagnostics and timings added.
 
 `snapshot()` is the resume point stored in trials.last_state; `restore()` rebuilds from it.
 `from_rows()` rebuilds from the stored events alone (by replay) when no snapshot fits.
@@ -24,16 +27,16 @@ from typing import Any
 
 from steakhouse.agents.context import Kitchen
 from steakhouse.domain import subtasks
-from steakhouse.domain.rules import Event, step
+from steakhouse.domain.rules import Event, event_from_dict, event_to_dict
 from steakhouse.domain.seeding import make_rng
-from steakhouse.domain.state import HUMAN, ROBOT, Action, WorldState, initial_state
+from steakhouse.domain.state import ROBOT, Action, WorldState, initial_state, state_digest
 from steakhouse.perception.fov import FovTable, fov_table
 from steakhouse.perception.knowledge import KnowledgeBase
 from steakhouse.server.game import memory_codec
-from steakhouse.server.game.frames import admin_frame, participant_frame, visible_tiles
+from steakhouse.server.game.frames import admin_frame, participant_frame
 from steakhouse.server.game.messages import MessageError
-from steakhouse.sim.episode import state_digest
-from steakhouse.sim.replay import event_from_dict, event_to_dict, replay
+from steakhouse.sim.replay import human_action_for, replay
+from steakhouse.sim.tick import advance
 
 SNAPSHOT_VERSION = 1
 # Why a trial ended (stored in the last row and the metrics).
@@ -64,8 +67,8 @@ class DecisionResult:
 @dataclass(frozen=True, slots=True)
 class HumanMove:
     action: Action
-    interrupt: bool
-    subtask: str | None  # the subtask that produced the action (None for interrupts / idle)
+    interrupt: bool  # an interrupt move, or a new subtask picked while one was unfinished
+    subtask: str | None  # the subtask that produced the action (None for interrupt moves / idle)
     picked: str | None  # a subtask the participant picked since the last tick
 
 
@@ -91,6 +94,7 @@ class TrialRunner:
         self.kb: KnowledgeBase = kitchen.knowledge.initial(self.state)
         self.subtask: str | None = None
         self.last_human_action: Action | None = None  # shown in the next frame (the human's own)
+        self.unfinished: str | None = None  # the subtask still going after the last step
         self._interrupt: Action | None = None
         self._picked: str | None = None
         self.robot_memory: Any = None
@@ -145,10 +149,9 @@ class TrialRunner:
             action, self._interrupt = self._interrupt, None
             return HumanMove(action, True, None, picked)
         if self.subtask is not None:
-            k = self.kitchen
-            rng = make_rng(self.seed, "human", self.state.tick)
-            action = subtasks.next_action(k.layout, k.paths, self.state, HUMAN, self.subtask, rng)
-            return HumanMove(action, False, self.subtask, picked)
+            action = human_action_for(self.kitchen, self.state, self.seed, self.subtask)
+            switched = picked is not None and self.unfinished not in (None, self.subtask)
+            return HumanMove(action, switched, self.subtask, picked)
         return HumanMove(Action.STAY, False, None, picked)
 
     def robot_move(
@@ -185,52 +188,36 @@ class TrialRunner:
         if self.over:
             raise RuntimeError("the trial is over")
         k = self.kitchen
-        before = self.state
-        after, events = step(self.layout, before, (human.action, robot.action))
-        outcome: str | None = None
-        if human.subtask is not None:
-            outcome = subtasks.progress(self.layout, before, after, HUMAN, human.subtask, human.action, events).value
-            if outcome != subtasks.Progress.ACTIVE.value:
-                self.subtask = None
-        self.kb = k.knowledge.update(self.kb, after, events)
-        self.state, self.robot_events = after, events
+        tick = advance(
+            k, self.state, self.kb, (human.action, robot.action), human_subtask=human.subtask, interrupt=human.interrupt
+        )
+        if tick.human_outcome not in (None, subtasks.Progress.ACTIVE.value):
+            self.subtask = None
+        self.unfinished = self.subtask
+        self.state, self.kb, self.robot_events = tick.state, tick.kb, tick.events
         self.last_human_action = human.action
-        fov = visible_tiles(self.fov, after)
-        in_fov = self.fov.visible(after.human.pos, after.human.facing, after.robot.pos)
-        if after.done:
+        if tick.state.done:
             self.end_reason = COMPLETED
-        elif after.tick >= self.max_ticks:
+        elif tick.state.tick >= self.max_ticks:
             self.end_reason = HORIZON
         elif time_up:
             self.end_reason = TIME_LIMIT
-        row: dict[str, Any] = {
-            "tick": before.tick,
-            "human_action": human.action.label,
-            "robot_action": robot.action.label,
-            "interrupt": human.interrupt,
-            "subtask": human.subtask,
-            "subtask_picked": human.picked,
-            "subtask_outcome": outcome,
-            "subtask_after": self.subtask,
-            "kb_gap": k.knowledge.gap(self.kb, after),
-            "kb": self.kb.to_dict(k.knowledge.vars),
-            "robot_in_fov": bool(in_fov),
-            "fov": [list(p) for p in fov],
-            "planner_ms": None if robot.planner_ms is None else round(robot.planner_ms, 3),
-            "planner_compute_ms": None if robot.compute_ms is None else round(robot.compute_ms, 3),
-            "deadline_miss": robot.deadline_miss,
-            "fallback": robot.fallback,
-            "planner_error": robot.error,
-            "robot_info": robot.info,
-            "lateness_ms": round(lateness_ms, 3),
-            "events": [event_to_dict(e) for e in events],
-            "delivered": after.delivered,
-            "orders_left": after.orders_left,
-            "done": self.end_reason is not None,
-            "end_reason": self.end_reason,
-            "state": after.to_dict(),
-            "digest": state_digest(after),
-        }
+        row = tick.to_row()
+        row.update(
+            {
+                "subtask_picked": human.picked,
+                "subtask_after": self.subtask,
+                "planner_ms": None if robot.planner_ms is None else round(robot.planner_ms, 3),
+                "planner_compute_ms": None if robot.compute_ms is None else round(robot.compute_ms, 3),
+                "deadline_miss": robot.deadline_miss,
+                "fallback": robot.fallback,
+                "planner_error": robot.error,
+                "robot_info": robot.info,
+                "lateness_ms": round(lateness_ms, 3),
+                "done": self.end_reason is not None,
+                "end_reason": self.end_reason,
+            }
+        )
         if extra:
             row.update(extra)
         return row
@@ -288,6 +275,7 @@ class TrialRunner:
             "digest": state_digest(self.state),
             "kb": self.kb.state_dict(),
             "subtask": self.subtask,
+            "unfinished": self.unfinished,
             "robot_memory": memory,
             "memory_fresh": self.memory_fresh or not restorable,
             "robot_events": [event_to_dict(e) for e in self.robot_events],
@@ -301,6 +289,7 @@ class TrialRunner:
         self.state = WorldState.from_dict(snap["state"])
         self.kb = KnowledgeBase.from_state_dict(snap["kb"])
         self.subtask = snap.get("subtask")
+        self.unfinished = snap.get("unfinished", self.subtask)
         self.memory_fresh = bool(snap.get("memory_fresh", True))
         self.robot_memory = None
         if not self.memory_fresh:
@@ -320,20 +309,17 @@ class TrialRunner:
 
         The planner memory cannot be rebuilt this way (its decisions depended on timing), so the
         robot starts from a fresh memory; `memory_restored` says so. Raises ValueError when the
-        replay does not reproduce the stored states.
+        replay does not reproduce the stored states and KB.
         """
         runner = cls(kitchen, seed=seed, max_ticks=max_ticks)
-        result = replay(kitchen.layout, seed, rows, paths=kitchen.paths)
+        result = replay(kitchen, seed, rows)
         if not result.ok:
             first = result.mismatches[0]
             raise ValueError(f"stored events do not replay: tick {first.tick}, {first.what} differs")
-        kb = runner.kb
-        for state, events in zip(result.states[1:], result.events, strict=True):
-            kb = kitchen.knowledge.update(kb, state, events)
-        runner.state, runner.kb = result.final, kb
+        runner.state, runner.kb = result.final, result.kb
         if rows:
             last = max(rows, key=lambda r: int(r["tick"]))
-            runner.subtask = last.get("subtask_after")
+            runner.subtask = runner.unfinished = last.get("subtask_after")
             runner.robot_events = result.events[-1]
             info = last.get("robot_info") or {}
             named = info.get("subtask") if isinstance(info, Mapping) else None
