@@ -12,8 +12,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain.seeding import make_rng
+from steakhouse.domain.state import state_digest
 from steakhouse.envs import ENV_ID, RobotEnv
-from steakhouse.sim.episode import run_episode, state_digest
+from steakhouse.sim.episode import run_episode
 
 
 def test_gymnasium_check_env_passes_without_warnings() -> None:
