@@ -1,4 +1,4 @@
-"""Migration 0004_tick_rows on both databases: a trial stored before the tick core (the fixture
+"""Migration 0005_tick_rows on both databases: a trial stored before the tick core (the fixture
 of tests/sim/test_stored_trials.py) is rewritten to the new row format, replays bit for bit
 after the upgrade, and the downgrade gives back exactly the rows that were stored."""
 
@@ -18,7 +18,7 @@ from steakhouse.store.db import make_engine
 from steakhouse.store.migrate import downgrade, upgrade
 
 FIXTURE = Path(__file__).parents[1] / "sim" / "fixtures" / "trial_before_tick_core.json"
-BEFORE = "0003_leases"
+BEFORE = "0004_screening"
 OWNERS = {"study_id": 1, "study_version_id": 1, "participant_id": "p_old", "trial_id": "t_old"}
 # Metrics whose definition did not change (interruptions did: see the migration).
 UNCHANGED = (
@@ -53,6 +53,7 @@ def _store_old_trial(url: str, rows: list[dict[str, Any]]) -> None:
     try:
         meta = sa.MetaData()
         meta.reflect(engine, only=["studies", "study_versions", "participants", "trials", "events"])
+        stored_at = datetime(2026, 12, 15, tzinfo=UTC)
         with engine.begin() as conn:
             for name, key in IDS.items():
                 table = meta.tables[name]
@@ -61,7 +62,7 @@ def _store_old_trial(url: str, rows: list[dict[str, Any]]) -> None:
             conn.execute(
                 meta.tables["events"].insert(),
                 [
-                    {"trial_id": "t_old", "tick": r["tick"], "payload": r, "created_at": _filler(sa.Column("t", sa.DateTime()))}
+                    {"trial_id": "t_old", "tick": r["tick"], "payload": r, "created_at": stored_at}
                     for r in rows
                 ],
             )

@@ -10,8 +10,8 @@ another subtask. Both are derived from what old rows already hold, so the upgrad
 so is the downgrade (old rows' interrupts always had no subtask). Nothing the replay checks
 (actions, states, digests, KB) changes.
 
-Revision ID: 0004_tick_rows
-Revises: 0003_leases
+Revision ID: 0005_tick_rows
+Revises: 0004_screening
 Create Date: 2026-12-15 19:50:00
 """
 
@@ -24,8 +24,8 @@ import sqlalchemy as sa
 from alembic import op
 from sqlalchemy.dialects import postgresql
 
-revision: str = "0004_tick_rows"
-down_revision: str | None = "0003_leases"
+revision: str = "0005_tick_rows"
+down_revision: str | None = "0004_screening"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
