@@ -3,8 +3,8 @@
 The fixture was recorded with main's code before the change (commit b009451): a real server
 trial (a bot over the websocket: picks, interrupt moves, two new subtasks picked while one was
 unfinished; its stored events and metrics as the admin API returned them) and a recorded sim
-episode (the old trajectory format, {"state", "human", "robot", …} with the state before each
-step, and its summary). See tests/store/test_migration_tick_rows.py for the same rows through
+episode (the old trajectory format, {"state", "human", "robot", "subtask", …} with the state
+before each step, and its summary). See tests/store/test_migration_tick_rows.py for the same rows through
 the Alembic migration on both databases.
 """
 
@@ -16,10 +16,9 @@ from typing import Any
 
 import pytest
 from steakhouse.agents.context import kitchen
-from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.state import WorldState
-from steakhouse.sim.episode import run_episode
+from steakhouse.sim.measures import trial_measures
 from steakhouse.sim.replay import replay
 
 FIXTURE = Path(__file__).parent / "fixtures" / "trial_before_tick_core.json"
@@ -44,20 +43,25 @@ def test_a_server_trial_stored_before_the_change_replays_bit_for_bit(recorded: d
             assert new[key] == row[key], (row["tick"], key)
 
 
-def test_a_sim_episode_recorded_before_the_change_is_reproduced(recorded: dict[str, Any]) -> None:
+def test_a_sim_episode_recorded_before_the_change_replays_bit_for_bit(recorded: dict[str, Any]) -> None:
+    """The simulated human has changed since (seeded tie-breaks), so the episode is replayed from
+    its recorded actions, not re-run: same states, same chained digest, same measures."""
     old = recorded["sim_episode"]
     k = kitchen(resolve_layout(old["layout"]))
-    horizon = len(old["trajectory"])
-    new = run_episode(k, make_policy(old["planner"], k, {}), old["seed"], horizon=horizon, record=True)
-    assert new.digest == old["summary"]["digest"]
-    assert new.trajectory is not None
-    # The old record held the state before each step, the new one the state after.
-    assert [r["state"] for r in new.trajectory[:-1]] == [r["state"] for r in old["trajectory"][1:]]
-    assert [(r["human_action"], r["robot_action"]) for r in new.trajectory] == [
-        (r["human"], r["robot"]) for r in old["trajectory"]
+    trajectory = old["trajectory"]
+    rows = [
+        {"tick": r["state"]["tick"], "human_action": r["human"], "robot_action": r["robot"]}
+        | {"human_subtask": r["subtask"]}
+        for r in trajectory
     ]
-    summary = new.summary()
-    timing = ("decision_ms_p50", "decision_ms_p95", "decision_ms_max")
-    assert {k: summary[k] for k in old["summary"] if k not in timing} == {
-        k: v for k, v in old["summary"].items() if k not in timing
-    }
+    result = replay(k, old["seed"], rows)  # that human's actions were its subtask's step: checked too
+    assert result.ok, result.mismatches[:3]
+    assert [t.state.to_dict() for t in result.ticks[:-1]] == [r["state"] for r in trajectory[1:]]
+    assert result.digest == old["summary"]["digest"]
+    m = trial_measures([t.to_row() for t in result.ticks])
+    summary = old["summary"]
+    assert (m["timesteps"], m["completed"]) == (summary["timesteps"], summary["completed"])
+    assert (m["human_actions"], m["robot_actions"]) == (summary["human_actions"], summary["robot_actions"])
+    assert (m["kb_gap_mean"], m["kb_gap_max"]) == (summary["kb_gap_mean"], summary["kb_gap_max"])
+    assert m["robot_in_fov_ticks"] == summary["robot_in_fov"]
+    assert m["subtask_changes"] == summary["human_subtask_changes"]

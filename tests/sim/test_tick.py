@@ -77,7 +77,7 @@ def test_episodes_through_the_core_are_deterministic_and_replay(perfect: bool) -
     a = run_episode(k, policy, 9, record=True, perfect_human=perfect)
     b = run_episode(k, policy, 9, record=True, perfect_human=perfect)
     assert a.trajectory is not None and a.trajectory == b.trajectory and a.summary() == b.summary()
-    result = replay(k, 9, a.trajectory, perfect_kb=perfect)
+    result = replay(k, 9, a.trajectory, perfect_kb=perfect, check_human=False)  # see check_replay
     assert result.ok and len(result.ticks) == a.timesteps
     assert result.digest == a.digest == chain_digest(r["digest"] for r in a.trajectory)
     assert [t.to_row() | {"robot_info": r["robot_info"]} for t, r in zip(result.ticks, a.trajectory, strict=True)] == (

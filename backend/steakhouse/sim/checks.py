@@ -144,18 +144,21 @@ def check_replay(
     digest: str | None = None,
     *,
     perfect_kb: bool = False,
+    check_human: bool = False,
 ) -> WorldState:
     """Replay recorded tick rows (run_episode(record=True), a trial's events) with the one
-    replayer: the rows must be JSON, every stored digest, KB and human action must be
-    reproduced, and, given the episode's digest, the chain over the replayed ticks must match.
-    Returns the final state."""
+    replayer: the rows must be JSON, every stored digest and KB must be reproduced, and, given
+    the episode's digest, the chain over the replayed ticks must match. Returns the final state.
+
+    `check_human` also re-derives each human action from its subtask: right for a live trial's
+    rows, not for a simulated human's (its tie-breaks draw from the same stream first)."""
     try:
         json.dumps(list(rows))
     except (TypeError, ValueError) as exc:
         _fail(f"rows are not JSON: {exc}")
     if not rows:
         _fail("no rows to replay")
-    result = replay(kitchen, seed, rows, perfect_kb=perfect_kb)
+    result = replay(kitchen, seed, rows, perfect_kb=perfect_kb, check_human=check_human)
     if not result.ok:
         first = result.mismatches[0]
         _fail(f"replay diverged at tick {first.tick}: {first.what} {first.found!r} != {first.expected!r}")

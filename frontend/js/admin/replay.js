@@ -119,7 +119,7 @@ export async function showReplay(app, trialId) {
         ["step", `${index} / ${last}`],
         ["human did", row ? `${row.human_action}${row.interrupt ? " (interrupt)" : ""}` : "–"],
         ["robot did", row?.robot_action ?? "–"],
-        ["human's subtask", subtaskLabel(row?.subtask ?? null)],
+        ["human's subtask", subtaskLabel(row?.human_subtask ?? null)],
         ["picked this tick", row?.subtask_picked ? subtaskLabel(row.subtask_picked) : "–"],
         ["orders left", String(row?.orders_left ?? state.orders - state.delivered)],
         ["robot in FOV", row ? (row.robot_in_fov ? "yes" : "no") : "–"],
@@ -128,7 +128,7 @@ export async function showReplay(app, trialId) {
       kb,
       truth,
       belief: row?.robot_info?.belief ?? null,
-      actual: row?.subtask ?? null,
+      actual: row?.human_subtask ?? null,
       latency: row ? { now: row.deadline_miss ? null : row.planner_ms, fallback: row.fallback, ...s } : null,
     });
     window.__steakhouse = { replay: { index, last, tick: row?.tick ?? null, playing, eyes: eyes.on } };
