@@ -64,6 +64,7 @@ class SetupResult:
     participants_run: int = 0
     participants_failed: int = 0
     error_messages: dict[str, int] = field(default_factory=dict)
+    failures: list[str] = field(default_factory=list)  # the first few failed participants' errors
     reconnects: int = 0
     retries: int = 0
     trials: int = 0
@@ -196,6 +197,8 @@ def run_setup(instances: int, args: argparse.Namespace) -> SetupResult:
     result.participants_failed = sum(1 for r in reports if not r.ok)
     for report in reports:
         if report.error:
+            if len(result.failures) < 5:
+                result.failures.append(report.error[:300])
             key = report.error.split(":", 1)[0]
             result.error_messages[f"failed: {key}"] = result.error_messages.get(f"failed: {key}", 0) + 1
         for trial in report.trials:
@@ -214,7 +217,7 @@ def show(r: SetupResult) -> None:
         f"{r.trials} trials, events stored {r.events_stored} vs ticks played {r.ticks_played}, "
         f"trials with gaps {r.trials_with_gaps}; deadline misses {r.deadline_misses}; lateness p50 "
         f"{r.lateness_p50_ms} p99 {r.lateness_p99_ms} max {r.lateness_max_ms} ms; play {r.play_s}s, "
-        f"load {r.load_avg}\n  memory: {growth}",
+        f"load {r.load_avg}\n  memory: {growth}" + "".join(f"\n  failed: {f}" for f in r.failures),
         flush=True,
     )
 

@@ -1,9 +1,11 @@
 """GET /healthz: for a load balancer's checks and for people.
 
-`{"status": "ok"}` while the database answers; `{"status": "degraded", "database": "unreachable"}`
-(still 200) while this instance cannot reach it: its running trials go on ticking from memory
-and their rows wait to be written, so the proxy should keep its sockets here; new entries get a
-503 meanwhile. `instance` names the instance (several can share one PostgreSQL).
+On the event loop, not the request threadpool: it reads only memory, and a busy threadpool must
+not make a proxy think the instance is down. `{"status": "ok"}` while the database answers;
+`{"status": "degraded", "database": "unreachable"}` (still 200) while this instance cannot reach
+it: its running trials go on ticking from memory and their rows wait to be written, so the proxy
+should keep its sockets here; new entries get a 503 meanwhile. `instance` names the instance
+(several can share one PostgreSQL).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz")
-def healthz(request: Request) -> dict[str, str | int]:
+async def healthz(request: Request) -> dict[str, str | int]:
     trials = getattr(request.app.state, "trials", None)
     if trials is None:
         return {"status": "ok"}
