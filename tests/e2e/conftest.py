@@ -133,15 +133,22 @@ def gl_browser() -> Iterator[object]:
     yield from _launched(GL_ARGS)
 
 
+@contextmanager
+def serve_studies(root: Path, studies: dict[str, str], *, tick_hz: float) -> Iterator[LiveServer]:
+    """A real server on a fresh SQLite file under `root`, loading only `studies` (slug -> TOML)."""
+    _require_chromium()  # no point starting a server the tests cannot use
+    folder = root / "studies"
+    folder.mkdir()
+    for slug, text in studies.items():
+        (folder / f"{slug}.toml").write_text(text, encoding="utf-8")
+    with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=folder, tick_hz=tick_hz) as server:
+        yield server
+
+
 @pytest.fixture(scope="module")
 def e2e_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    _require_chromium()  # no point starting a server the tests cannot use
-    root = tmp_path_factory.mktemp("e2e")
-    studies = root / "studies"
-    studies.mkdir()
-    (studies / "e2e.toml").write_text(E2E_STUDY, encoding="utf-8")
-    (studies / "e2enet.toml").write_text(E2E_NET_STUDY, encoding="utf-8")
-    with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
+    studies = {"e2e": E2E_STUDY, "e2enet": E2E_NET_STUDY}
+    with serve_studies(tmp_path_factory.mktemp("e2e"), studies, tick_hz=TICK_HZ) as server:
         yield server
 
 

@@ -20,9 +20,9 @@ from typing import Any
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.e2e.conftest import _require_chromium
+from tests.e2e.conftest import serve_studies
 from tests.e2e.player import play_trial_by_clicking, wait_for_game
-from tests.utils.server import LiveServer, live_server
+from tests.utils.server import LiveServer
 
 pytestmark = pytest.mark.browser
 
@@ -104,12 +104,7 @@ def save_png(data_url: str, path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def fp_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    _require_chromium()
-    root = tmp_path_factory.mktemp("e2efp")
-    studies = root / "studies"
-    studies.mkdir()
-    (studies / "e2efp.toml").write_text(FP_STUDY, encoding="utf-8")
-    with live_server(f"sqlite:///{root / 'steakhouse.db'}", studies_dir=studies, tick_hz=TICK_HZ) as server:
+    with serve_studies(tmp_path_factory.mktemp("e2efp"), {"e2efp": FP_STUDY}, tick_hz=TICK_HZ) as server:
         yield server
 
 

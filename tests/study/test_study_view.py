@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections import Counter
 
 import pytest
-from steakhouse.study.config import parse_study_text
+from steakhouse.study.check import check_study
+from steakhouse.study.config import StudyConfig, parse_study_text
 from steakhouse.study.counterbalance import choose_order, condition_orders, order_key
 from steakhouse.study.errors import StudyError
 
@@ -25,7 +26,7 @@ code = "CODE1"
 """
 
 
-def study(top: str = "", factors: str = "", between: str = ""):
+def study(top: str = "", factors: str = "", between: str = "") -> StudyConfig:
     return parse_study_text(BASE.format(top=top, factors=factors, between=between))
 
 
@@ -94,3 +95,15 @@ def test_bad_view_settings_are_named(top: str, factors: str, between: str, messa
     with pytest.raises(StudyError) as err:
         study(top, factors, between)
     assert any(message in problem for problem in err.value.problems), err.value.problems
+
+
+def test_remember_seen_without_a_first_person_trial_is_warned_about() -> None:
+    def warnings(config: StudyConfig) -> list[str]:
+        planners = ["fov_aware", "baseline"]
+        return check_study(config, source="s.toml", layout_names={"island_1"}, planner_names=planners).warnings
+
+    assert warnings(study(top="remember_seen = true")) == [
+        "s.toml: remember_seen: no trial of this study is first person, so it has no effect"
+    ]
+    assert warnings(study(top='remember_seen = true\nview = "first_person"')) == []
+    assert warnings(study(top="remember_seen = true", between='[between]\nview = ["top_down", "first_person"]')) == []

@@ -21,10 +21,13 @@ class CheckedStudy:
     config: StudyConfig
     source: str
     planners: dict[str, PlannerResolution] = field(default_factory=dict)
+    # Settings that validate but do nothing in this study (said at check and at startup).
+    advice: tuple[str, ...] = ()
 
     @property
     def warnings(self) -> list[str]:
-        return [f"{self.source}: {res.warning}" for res in self.planners.values() if res.warning]
+        planner = [f"{self.source}: {res.warning}" for res in self.planners.values() if res.warning]
+        return planner + [f"{self.source}: {text}" for text in self.advice]
 
 
 def check_study(
@@ -61,7 +64,16 @@ def check_study(
             problems.append(f"{source}: planners.{name}: {_describe(exc)}")
     if problems:
         raise StudyError(problems)
-    return CheckedStudy(config=config, source=source, planners=resolved)
+    return CheckedStudy(config=config, source=source, planners=resolved, advice=_advice(config))
+
+
+def _advice(config: StudyConfig) -> tuple[str, ...]:
+    views = {config.view_of(c) for c in config.conditions}
+    views |= set(config.between.view) if config.between else set()
+    views |= {config.practice.view} if config.practice and config.practice.view else set()
+    if config.remember_seen and "first_person" not in views:
+        return ("remember_seen: no trial of this study is first person, so it has no effect",)
+    return ()
 
 
 def _describe(exc: Exception) -> str:
