@@ -252,7 +252,8 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
 
 def show(res: Result) -> None:
     print(
-        f"N={res.n:4d}  lateness p50 {res.lateness_p50_ms} ms  p99 {res.lateness_p99_ms} ms  max {res.lateness_max_ms} ms"
+        f"N={res.n:4d}  lateness p50 {res.lateness_p50_ms} ms  p99 {res.lateness_p99_ms} ms"
+        f"  max {res.lateness_max_ms} ms"
         f"  misses {res.deadline_misses}/{res.ticks}  planner p50/p95 {res.planner_ms_p50}/{res.planner_ms_p95} ms"
         f"  CPU/trial {res.cpu_per_trial_pct}% of a core ({res.cpu_ms_per_tick} ms/tick)"
         f"  trials done {res.completed_trials}/{res.n}  play {res.play_s}s  bots CPU {res.bots_cpu_s}s"

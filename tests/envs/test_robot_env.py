@@ -73,7 +73,7 @@ def test_a_seed_fixes_the_episode_and_unseeded_resets_follow_from_it() -> None:
 @pytest.mark.parametrize("layout", ["island_1", "practice"])
 def test_the_robot_env_runs_the_engines_episode(layout: str) -> None:
     """With the greedy policy acting as the robot, the env plays the same episode as the
-    simulator (sim/episode.py): same length, same end, same final world."""
+    simulator (sim/episode.py): same length, same end, every state, the same interruptions."""
     seed = 3
     env = RobotEnv(layout=layout)
     k = env._kitchen
@@ -81,12 +81,13 @@ def test_the_robot_env_runs_the_engines_episode(layout: str) -> None:
     env.reset(seed=seed)
     state = env._episode.state
     memory, events = robot.initial_memory(state), ()
-    served, digest = 0.0, hashlib.sha256()
+    served, digest, interrupts = 0.0, hashlib.sha256(), 0
     while True:
         decision = robot.decide(state, memory, events, make_rng(seed, "robot", state.tick), None)
         memory = decision.memory
-        _, reward, terminated, truncated, _ = env.step(int(decision.action))
+        _, reward, terminated, truncated, info = env.step(int(decision.action))
         served += reward
+        interrupts += info["interrupt"]
         state, events = env._episode.state, env._episode.events
         digest.update(state_digest(state).encode())
         if terminated or truncated:
@@ -95,6 +96,7 @@ def test_the_robot_env_runs_the_engines_episode(layout: str) -> None:
     assert (state.tick, terminated) == (reference.timesteps, reference.completed)
     assert digest.hexdigest() == reference.digest  # every state of the episode
     assert served == state.delivered == k.layout.orders
+    assert interrupts == reference.interruptions
 
 
 def test_bad_input_is_a_clear_error() -> None:

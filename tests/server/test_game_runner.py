@@ -23,7 +23,8 @@ def _play(runner: TrialRunner, policy: Any, *, ticks: int | None = None, miss_ev
         frame = runner.frame(status="running")
         if frame["human"]["subtask"] is None:
             holding = frame["human"]["holding"]
-            runner.pick(frame["subtasks"][0] if holding else ("pickup_meat", "pickup_onion", "pickup_plate")[runner.state.tick % 3])
+            empty_handed = ("pickup_meat", "pickup_onion", "pickup_plate")[runner.state.tick % 3]
+            runner.pick(frame["subtasks"][0] if holding else empty_handed)
         req = runner.decision_request()
         memory = policy.initial_memory(req.state) if req.fresh_memory else req.memory
         decision = policy.decide(req.state, memory, req.events, make_rng(req.tick, "robot", req.tick))

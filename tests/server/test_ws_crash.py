@@ -46,7 +46,9 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
     token = secrets.token_urlsafe(16)
     # One instance name for both lives: the restarted one knows the dead one's leases are its own.
     same = ("--instance-id", "crash-test")
-    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same) as first:
+    with live_server(
+        fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same
+    ) as first:
         entry = enter_and_consent(first, "wstest", f"crash-{secrets.token_hex(4)}")
         trial = entry["trials"][0]["trial_id"]
         policy = ModelMind(kitchen(resolve_layout(entry["trials"][0]["layout"])), make_rng(3, "participant"), noise=0.2)
@@ -54,7 +56,9 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
         first.process.kill()  # SIGKILL: no shutdown hook runs
         first.process.wait(timeout=10)
 
-    with live_server(fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same) as second:
+    with live_server(
+        fresh_db_url, studies_dir=wstest_dir, tick_hz=TICK_HZ, admin_token=token, extra_args=same
+    ) as second:
         kept = admin_trial(second, trial)
         rows = stored_events(second, trial)
         # Recovered as paused; at most about a second of ticks lost; the kept rows are whole.

@@ -1,5 +1,6 @@
 """The episode both environments adapt: a kitchen, its world state and the human's KB, advanced
-one joint action at a time by the engine's tick core. Options are checked here, once."""
+one joint action at a time by the engine's tick core (sim/tick.py, as episodes, the server's
+trials and replay are). Options are checked here, once."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ from typing import Any
 
 from steakhouse.agents.context import Kitchen, kitchen
 from steakhouse.domain.layout import Layout, resolve_layout
-from steakhouse.domain.rules import Event, step
+from steakhouse.domain.rules import Event
 from steakhouse.domain.state import Action, WorldState, initial_state
 from steakhouse.perception.fov import FovConfig
-from steakhouse.perception.knowledge import KnowledgeBase
+from steakhouse.sim.tick import Tick, advance
 
 AGENTS = ("human", "robot")  # index = HUMAN, ROBOT
 
@@ -59,17 +60,6 @@ def _dir(path: str | Path | None) -> Path | None:
     return None if path is None else Path(path)
 
 
-@dataclass(frozen=True, slots=True)
-class Step:
-    """What one joint action did (the fields of the tick core's record the environments use)."""
-
-    state: WorldState
-    events: tuple[Event, ...]
-    kb: KnowledgeBase
-    kb_gap: int
-    robot_in_view: bool
-
-
 class Episode:
     """The world and the human's knowledge of it, from the start of an episode to its end."""
 
@@ -87,39 +77,39 @@ class Episode:
     def truncated(self) -> bool:
         return not self.state.done and self.state.tick >= self.horizon
 
-    def advance(self, human: Action, robot: Action) -> Step:
-        """One tick of the game; returns what it did and keeps the new state and KB."""
-        k = self.kitchen
-        after, events = step(k.layout, self.state, (human, robot))
-        knowledge = k.knowledge
-        kb = knowledge.perfect(after) if self.perfect_human else knowledge.update(self.kb, after, events)
-        viewer = after.human
-        result = Step(
-            state=after,
-            events=events,
-            kb=kb,
-            kb_gap=knowledge.gap(kb, after),
-            robot_in_view=knowledge.fov.visible(viewer.pos, viewer.facing, after.robot.pos),
+    def advance(
+        self, human: Action, robot: Action, *, human_subtask: str | None = None, interrupt: bool = False
+    ) -> Tick:
+        """One tick of the game through the tick core (sim/tick.py); keeps the new state and KB.
+        `human_subtask` / `interrupt`: what the simulated human pursues, for the tick's record."""
+        tick = advance(
+            self.kitchen,
+            self.state,
+            self.kb,
+            (human, robot),
+            human_subtask=human_subtask,
+            interrupt=interrupt,
+            perfect_kb=self.perfect_human,
         )
-        self.state, self.kb, self.events = after, kb, events
-        return result
+        self.state, self.kb, self.events = tick.state, tick.kb, tick.events
+        return tick
 
     def reward(self, before: WorldState, step_cost: float) -> float:
         """The team's reward for the tick that led from `before` here: one per dish served,
         less the step cost."""
         return float(self.state.delivered - before.delivered) - step_cost
 
-    def info(self, result: Step | None) -> dict[str, Any]:
-        """Diagnostics shared by both agents (the same in both environments); `result` is the
-        tick just taken (None at the start, where the KB equals the world)."""
+    def info(self, tick: Tick | None) -> dict[str, Any]:
+        """Diagnostics shared by both agents (the same in both environments) from the tick just
+        taken (None at the start, where the KB equals the world)."""
         human = self.state.human
         in_view = self.kitchen.knowledge.fov.visible(human.pos, human.facing, self.state.robot.pos)
         return {
             "tick": self.state.tick,
             "delivered": self.state.delivered,
             "orders_left": self.state.orders_left,
-            "kb_gap": 0 if result is None else result.kb_gap,
-            "robot_in_view": bool(in_view if result is None else result.robot_in_view),
+            "kb_gap": 0 if tick is None else tick.kb_gap,
+            "robot_in_view": bool(in_view if tick is None else tick.robot_in_view),
         }
 
 

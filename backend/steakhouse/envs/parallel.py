@@ -95,10 +95,10 @@ class SteakhouseParallelEnv(ParallelEnv[str, Obs, int]):
         if missing:
             raise ValueError(f"actions missing for {missing}; give one for each of {self.agents}")
         before = episode.state
-        result = episode.advance(parse_action(actions["human"], "human"), parse_action(actions["robot"], "robot"))
+        tick = episode.advance(parse_action(actions["human"], "human"), parse_action(actions["robot"], "robot"))
         reward = episode.reward(before, self.options.step_cost)
         terminated, truncated = episode.terminated, episode.truncated
-        info = episode.info(result)
+        info = episode.info(tick)
         agents = self.agents
         obs = self._observations()
         if terminated or truncated:

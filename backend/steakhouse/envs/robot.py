@@ -36,7 +36,8 @@ class RobotEnv(gym.Env[Obs, np.int64]):
     `grid` (23, height, width) feature planes of the whole kitchen, the human's current FOV
     among them (plane 8); `agents` (2, 12), the robot then the human (facing, what each
     holds); `progress` (2,), time and dishes. The human's KB is hidden (the robot must infer
-    what the human knows), but `info["kb_gap"]` reports it for analysis.
+    what the human knows), but `info` reports it for analysis: `kb_gap`, `robot_in_view`, the
+    human's action and subtask, and `interrupt` (the human abandoned its subtask at this tick).
 
     ## Actions
 
@@ -97,7 +98,7 @@ class RobotEnv(gym.Env[Obs, np.int64]):
         self.episode_seed = seed if seed is not None else int(self.np_random.integers(_SEEDS))
         episode = Episode(self._kitchen, self.options.horizon, perfect_human=self._perfect)
         self._episode, self._mind = episode, self._human.initial(episode.state)
-        info = episode.info(None) | {"seed": self.episode_seed, "human_subtask": None}
+        info = episode.info(None) | {"seed": self.episode_seed, "human_subtask": None, "interrupt": False}
         return self._encoder.encode(episode.state, ROBOT), info
 
     def step(self, action: Any) -> tuple[Obs, float, bool, bool, dict[str, Any]]:
@@ -109,8 +110,12 @@ class RobotEnv(gym.Env[Obs, np.int64]):
         robot = parse_action(action, "robot")
         before = episode.state
         human, mind = self._human.act(mind, before, make_rng(self.episode_seed, "human", before.tick))
-        result = episode.advance(human, robot)
-        self._mind = replace(mind, kb=result.kb)
-        info = episode.info(result) | {"human_action": human.label, "human_subtask": mind.subtask}
+        tick = episode.advance(human, robot, human_subtask=mind.subtask, interrupt=mind.interrupted)
+        self._mind = replace(mind, kb=tick.kb)
+        info = episode.info(tick) | {
+            "human_action": human.label,
+            "human_subtask": mind.subtask,
+            "interrupt": tick.interrupt,
+        }
         obs = self._encoder.encode(episode.state, ROBOT)
         return obs, episode.reward(before, self.options.step_cost), episode.terminated, episode.truncated, info
