@@ -9,6 +9,12 @@ repos:
         entry: .venv/bin/ruff check --force-exclude
         language: system
         types_or: [python, pyi]
+      - id: mypy
+        name: mypy (backend, pyproject.toml's [tool.mypy])
+        entry: .venv/bin/mypy
+        language: system
+        pass_filenames: false
+        files: ^backend/
       - id: ruff-format
         name: ruff format --check
         entry: .venv/bin/ruff format --check --force-exclude

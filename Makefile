@@ -25,10 +25,12 @@ simulate: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check backend tests bench
+	$(BIN)/mypy
 	$(BIN)/python -m pytest $(ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check backend tests bench
+	$(BIN)/mypy
 
 # Rewrites the code in ruff's format (line length 120, pyproject.toml). Not part of `make test`
 # until the whole tree has been formatted once; `make format-check` says what it would change.

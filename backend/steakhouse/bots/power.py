@@ -148,9 +148,9 @@ def build_pool(
     return [e for e in results if e is not None]
 
 
-def by_condition(episodes: Sequence[Episode]) -> dict[tuple[str, str], dict[int, list[dict[str, Any]]]]:
+def by_condition(episodes: Sequence[Episode]) -> dict[tuple[str, ...], dict[int, list[dict[str, Any]]]]:
     """The pool as condition → level → the episodes' measures."""
-    pool: dict[tuple[str, str], dict[int, list[dict[str, Any]]]] = {}
+    pool: dict[tuple[str, ...], dict[int, list[dict[str, Any]]]] = {}
     for e in episodes:
         pool.setdefault(e.condition, {}).setdefault(e.level, []).append(e.measures)
     return pool

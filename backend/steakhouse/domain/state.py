@@ -66,7 +66,7 @@ class AgentState:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> AgentState:
-        return cls(tuple(d["pos"]), tuple(d["facing"]), d.get("holding"))  # type: ignore[arg-type]
+        return cls(tuple(d["pos"]), tuple(d["facing"]), d.get("holding"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,7 +134,7 @@ class WorldState:
             grills=tuple(d["grills"]),
             boards=tuple(d["boards"]),
             sinks=tuple(d["sinks"]),
-            counters=tuple((tuple(p), o) for p, o in d["counters"]),  # type: ignore[misc]
+            counters=tuple((tuple(p), o) for p, o in d["counters"]),
             delivered=int(d["delivered"]),
             orders=int(d["orders"]),
         )

@@ -155,8 +155,8 @@ class KnowledgeModel:
         """
         values, seen, streak = list(kb.values), list(kb.seen), list(kb.streak)
         if known:
-            for i, status in known.items():
-                values[i] = status
+            for i, changed in known.items():
+                values[i] = changed
         for i, status in enumerate(view):
             if status is None:
                 seen[i], streak[i] = None, 0

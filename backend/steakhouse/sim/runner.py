@@ -198,9 +198,9 @@ def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
 def summarise(results: Iterable[EpisodeResult], by: Sequence[str] = ("layout", "planner")) -> list[Summary]:
     """Group by the given EpisodeResult fields ("layout", "planner"); groups in first-seen order.
     A field not grouped by reads "all" (e.g. by=("planner",) gives one row per planner)."""
-    for key in by:
-        if key not in ("layout", "planner"):
-            raise ValueError(f"can only group by layout and planner, not {key!r}")
+    for name in by:
+        if name not in ("layout", "planner"):
+            raise ValueError(f"can only group by layout and planner, not {name!r}")
     groups: dict[tuple[str, ...], list[EpisodeResult]] = {}
     for r in results:
         groups.setdefault(tuple(getattr(r, k) for k in by), []).append(r)

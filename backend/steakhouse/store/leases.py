@@ -19,8 +19,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
-from sqlalchemy import select, update
+from sqlalchemy import CursorResult, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -119,7 +120,9 @@ def release_owner(session: Session, *, owner: str | None) -> int:
     statement = update(TrialLease).values(owner=None, expires_at=0.0)
     if owner is not None:
         statement = statement.where(TrialLease.owner == owner)
-    return session.execute(statement).rowcount or 0
+    # An UPDATE's result is a CursorResult (session.execute is typed with the general Result).
+    result = cast(CursorResult[Any], session.execute(statement))
+    return result.rowcount or 0
 
 
 def stale_trials(session: Session, *, statuses: Sequence[str], now: float) -> list[tuple[str, float]]:

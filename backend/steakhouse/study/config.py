@@ -40,6 +40,7 @@ from pydantic import (
     field_validator,
     model_validator,
 )
+from pydantic_core import ErrorDetails
 
 from steakhouse.study.errors import StudyError
 from steakhouse.study.questionnaires import PRESETS, QuestionnaireItem
@@ -53,7 +54,8 @@ DEFAULT_VIEW: View = "top_down"
 
 
 def _no_repeats(levels: tuple[str, ...] | None) -> tuple[str, ...] | None:
-    dupes = sorted({lv for lv in levels or () if levels.count(lv) > 1})
+    given = levels or ()
+    dupes = sorted({lv for lv in given if given.count(lv) > 1})
     if dupes:
         raise ValueError(f"levels must be unique, repeated: {', '.join(dupes)}")
     return levels
@@ -255,7 +257,7 @@ def _known_keys() -> list[str]:
     return sorted({name for model in models for name in model.model_fields})
 
 
-def _describe(err: dict) -> str:
+def _describe(err: ErrorDetails) -> str:
     # Model validators report under the model's own location; function names are noise.
     loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
     if err["type"] == "extra_forbidden":

@@ -74,7 +74,7 @@ class AbstractValuer:
         }
         self.cache: dict[tuple, float] = {}
         self.plans: dict[tuple, str] = {}
-        self._legs: dict[tuple, tuple[Pos, int] | bool | None] = {}
+        self._legs: dict[tuple, tuple[Pos, int] | None] = {}
         self._status_memo: dict[tuple, tuple[str, ...]] = {}
         self.hits = 0
         self.evals = 0
@@ -275,14 +275,14 @@ class AbstractValuer:
         value must depend only on its cache key, never on what earlier calls saw."""
         station = subtasks.SPECS[name].station
         key = (pos, station)
-        found = self._legs.get(key, False)
-        if found is False:
-            candidates = tuple(p for p in self.k.layout.positions(station) if p in self.k.paths.index)
-            target = self.k.paths.nearest(_as_agent(pos), candidates)
-            found = None if target is None else (target, self.k.paths.distance_from(pos, target))
-            if len(self._legs) >= CACHE_LIMIT:
-                self._legs.clear()
-            self._legs[key] = found
+        if key in self._legs:
+            return self._legs[key]
+        candidates = tuple(p for p in self.k.layout.positions(station) if p in self.k.paths.index)
+        target = self.k.paths.nearest(_as_agent(pos), candidates)
+        found = None if target is None else (target, self.k.paths.distance_from(pos, target))
+        if len(self._legs) >= CACHE_LIMIT:
+            self._legs.clear()
+        self._legs[key] = found
         return found
 
     def _apply(
@@ -321,8 +321,9 @@ class AbstractValuer:
                 return gain, arrive
             return 0.0, arrive
         if name == "pickup_steak":
-            if ready[i] is not None:
-                done = max(arrive, ready[i])  # wait at the grill for the steak
+            cooked = ready[i]
+            if cooked is not None:
+                done = max(arrive, cooked)  # wait at the grill for the steak
                 ready[i], a.holding = None, tiles.STEAK_PLATE
                 return gain, done
             return None, arrive

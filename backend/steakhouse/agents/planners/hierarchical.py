@@ -216,8 +216,9 @@ class HierarchicalPlanner:
         random_step = rng.random(n) < self.cfg.explore
         return [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
 
-    def _next_choice(self, end: RolloutEnd) -> str | None:
-        """The modelled human's next free choice on the KB it has at the rollout's end."""
+    def _next_choice(self, end: RolloutEnd) -> tuple[str, ...] | None:
+        """The modelled human's next free choice (its tied options) on the KB it has at the
+        rollout's end."""
         return self.valuer.next_choice(end.kb.values, end.state.human.holding, end.subtask)
 
     def _believed(self, belief: np.ndarray) -> list[tuple[str, float]]:

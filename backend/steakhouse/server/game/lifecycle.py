@@ -297,9 +297,9 @@ class TrialLifecycle:
                 raise
             self.health.succeeded()
         for trial_id in lost:
-            live = self.live.get(trial_id)
-            if live is not None:
-                self.lost(live)
+            gone = self.live.get(trial_id)
+            if gone is not None:
+                self.lost(gone)
 
     async def stop_flusher(self) -> None:
         if self._flusher is not None:

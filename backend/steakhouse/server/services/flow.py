@@ -59,7 +59,9 @@ def progress(session: Session, *, participant: Participant) -> Progress:
     current: str | None = None
     for trial in participant.trials:
         wants = bool(items_for(config, trial))
-        state = "none" if not wants else ("done" if trial.id in answered else "pending")
+        state: Literal["none", "pending", "done"] = (
+            "none" if not wants else ("done" if trial.id in answered else "pending")
+        )
         rows.append(TrialProgress(trial=trial, questionnaire=state))
         if step is None and trial.status not in FINISHED:
             step, current = "trial", trial.id
