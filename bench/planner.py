@@ -328,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--runs and --sweep-runs must be >= 1")
     layouts = [resolve_layout(n) for n in args.layout] if args.layout else sim_set()
     if not layouts:
-        parser.error("no layouts: the simulation set is empty (is layouts/ where STEAKHOUSE_LAYOUTS_DIR points?)")
+        parser.error("no layouts: the simulation set is empty (is the repository's layouts/ folder there?)")
     if args.quick:
         layouts = layouts[:1]
         opts = Options(1, 1, 60, (1, 4), (2, 4), (5.0, 20.0))

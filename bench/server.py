@@ -186,7 +186,10 @@ async def enrol(base: str, i: int, sem: asyncio.Semaphore) -> ModelParticipant:
 
 
 async def play_all(bots: list[ModelParticipant]) -> list[TrialReport]:
-    reports = [TrialReport(trial_id=b.trial["trial_id"], practice=False, layout="island_1") for b in bots]  # type: ignore[attr-defined]
+    reports = [
+        TrialReport(trial_id=b.trial["trial_id"], practice=False, layout="island_1")  # type: ignore[attr-defined]
+        for b in bots
+    ]
     # A bot that fails (refused, lost its socket) is counted as a trial not done, not a crash.
     await asyncio.gather(*(b.play(r) for b, r in zip(bots, reports, strict=True)), return_exceptions=True)
     return reports

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from steakhouse.agents import planners
 from steakhouse.agents.base import RobotPolicy
 from steakhouse.agents.context import Kitchen
 from steakhouse.agents.greedy import GreedyRobot
@@ -12,14 +13,22 @@ from steakhouse.agents.greedy import GreedyRobot
 Factory = Callable[[Kitchen, dict[str, Any]], RobotPolicy]
 
 
-def _greedy(kitchen: Kitchen, params: dict[str, Any]) -> RobotPolicy:
+def _no_params(params: dict[str, Any]) -> None:
     if params:
         raise ValueError(f"planner 'greedy' takes no parameters, got {sorted(params)}")
+
+
+def _greedy(kitchen: Kitchen, params: dict[str, Any]) -> RobotPolicy:
+    _no_params(params)
     return GreedyRobot(kitchen)
 
 
-_FACTORIES: dict[str, Factory] = {"greedy": _greedy}
-_VALIDATORS: dict[str, Callable[[dict[str, Any]], None]] = {}
+_FACTORIES: dict[str, Factory] = {"greedy": _greedy, "fov_aware": planners.fov_aware, "baseline": planners.baseline}
+_VALIDATORS: dict[str, Callable[[dict[str, Any]], None]] = {
+    "greedy": _no_params,
+    "fov_aware": planners.validate,
+    "baseline": planners.validate,
+}
 
 
 def register(name: str, factory: Factory, validate: Callable[[dict[str, Any]], None] | None = None) -> None:
@@ -32,34 +41,18 @@ def register(name: str, factory: Factory, validate: Callable[[dict[str, Any]], N
 
 def check_params(name: str, params: dict[str, Any]) -> None:
     """Raise ValueError (pydantic's ValidationError is one) if `name` would refuse `params`."""
-    _load_planners()
     if name not in _FACTORIES:
         raise KeyError(f"unknown planner {name!r}; known: {', '.join(_FACTORIES)}")
-    if name == "greedy":
-        if params:
-            raise ValueError(f"planner 'greedy' takes no parameters, got {sorted(params)}")
-        return
     validator = _VALIDATORS.get(name)
     if validator is not None:
         validator(dict(params))
 
 
-def _load_planners() -> None:
-    # The hierarchical planners live in their own package and register themselves on import.
-    try:
-        import steakhouse.agents.planners  # noqa: F401
-    except ModuleNotFoundError as exc:
-        if exc.name != "steakhouse.agents.planners":
-            raise
-
-
 def planner_names() -> tuple[str, ...]:
-    _load_planners()
     return tuple(_FACTORIES)
 
 
 def make_policy(name: str, kitchen: Kitchen, params: dict[str, Any] | None = None) -> RobotPolicy:
-    _load_planners()
     if name not in _FACTORIES:
         raise KeyError(f"unknown planner {name!r}; known: {', '.join(_FACTORIES)}")
     return _FACTORIES[name](kitchen, dict(params or {}))

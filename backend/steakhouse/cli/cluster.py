@@ -26,7 +26,7 @@ import httpx
 import psycopg
 from sqlalchemy.engine import make_url
 
-from steakhouse.server.settings import REPO_ROOT
+from steakhouse.repo import REPO_ROOT
 
 HAPROXY = "/usr/sbin/haproxy"
 HAPROXY_CONFIG = REPO_ROOT / "deploy" / "haproxy.cfg"

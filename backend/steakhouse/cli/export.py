@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from steakhouse.server.services.exports import export_context
     from steakhouse.store import studies as study_store
     from steakhouse.store.db import Database
-    from steakhouse.store.export import write_export
+    from steakhouse.store.export_files import write_export
 
     url = _database_url(args)
     missing = _missing_sqlite_file(url)

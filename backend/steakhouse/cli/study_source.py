@@ -16,10 +16,12 @@ def find_study(slug: str, studies_dir: Path | None = None) -> StudyConfig:
     or the repo's studies/). Raises StudyError naming the known slugs when there is none."""
     from steakhouse.server.settings import Settings
 
-    directory = studies_dir or Settings().studies_dir
+    settings = Settings()
+    directory = studies_dir or settings.studies_dir
     if not directory.is_dir():
         raise StudyError([f"{directory}: no such study folder"])
-    studies = load_study_dir(directory, layout_names=available_layouts(), planner_names=engine_planner_names())
+    layout_names = available_layouts(settings.layouts_dir)
+    studies = load_study_dir(directory, layout_names=layout_names, planner_names=engine_planner_names())
     for checked in studies:
         if checked.config.slug == slug:
             return checked.config

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from steakhouse.domain import tiles
+from steakhouse.repo import LAYOUTS_DIR
 
 Pos = tuple[int, int]  # (x, y): x = column, y = row, y grows downward
 
@@ -283,17 +284,9 @@ def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
     return parse_layout(converted, source)
 
 
-def default_layouts_dir() -> Path:
-    """The repository's layouts/ folder (the package is installed in editable mode from it)."""
-    import os
-
-    env = os.environ.get("STEAKHOUSE_LAYOUTS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[3] / "layouts"
-
-
 def available_layouts(directory: Path | None = None) -> dict[str, Layout]:
     """Every valid layout in the folder, by name (invalid files raise: a study must not start)."""
-    directory = directory or default_layouts_dir()
+    directory = directory or LAYOUTS_DIR
     found: dict[str, Layout] = {}
     for path in sorted(directory.glob("*.toml")):
         layout = load_layout(path)

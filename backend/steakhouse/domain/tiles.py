@@ -29,7 +29,6 @@ DIRTY_PLATE: Final = "plate"
 CLEAN_PLATE: Final = "clean_plate"
 STEAK_PLATE: Final = "steak_plate"  # a clean plate with a cooked steak on it
 DISH: Final = "dish"  # plated steak with garnish, ready to serve
-OBJECTS: Final = (MEAT, ONION, DIRTY_PLATE, CLEAN_PLATE, STEAK_PLATE, DISH)
 
 STATION_NAMES: Final = {
     ONION_DISPENSER: "onion dispenser",

@@ -19,10 +19,8 @@ from pathlib import Path
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from steakhouse.repo import FRONTEND_DIR, LAYOUTS_DIR, MIGRATIONS_DIR, STUDIES_DIR
 from steakhouse.store.db import sqlite_url_for
-
-# backend/steakhouse/server/settings.py -> the repository (the package is installed editable).
-REPO_ROOT = Path(__file__).resolve().parents[3]
 
 
 class Settings(BaseSettings):
@@ -31,10 +29,10 @@ class Settings(BaseSettings):
     data_dir: Path = Path("data")
     database_url: str | None = None
     admin_token: SecretStr | None = None
-    studies_dir: Path = REPO_ROOT / "studies"
-    layouts_dir: Path = REPO_ROOT / "layouts"
-    frontend_dir: Path = REPO_ROOT / "frontend"
-    migrations_dir: Path = REPO_ROOT / "migrations"
+    studies_dir: Path = STUDIES_DIR
+    layouts_dir: Path = LAYOUTS_DIR
+    frontend_dir: Path = FRONTEND_DIR
+    migrations_dir: Path = MIGRATIONS_DIR
     tick_hz: float | None = Field(default=None, gt=0, le=60)
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)

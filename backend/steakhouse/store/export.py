@@ -359,16 +359,3 @@ def write_table(session: Session, context: ExportContext, table: Table, path: Pa
         for chunk in csv_chunks(table.columns(context), counted()):
             handle.write(chunk)
     return rows
-
-
-def write_export(session: Session, context: ExportContext, out_dir: Path) -> dict[str, int]:
-    """All four CSV files and codebook.md into `out_dir`; returns rows per file."""
-    from steakhouse.store.codebook import codebook_markdown
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    counts = {
-        table.filename: write_table(session, context, table, out_dir / table.filename)
-        for table in TABLES.values()
-    }
-    (out_dir / "codebook.md").write_text(codebook_markdown(context, counts), encoding="utf-8")
-    return counts

@@ -10,11 +10,11 @@ from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.pool import NullPool
 
-DEFAULT_MIGRATIONS_DIR = Path(__file__).resolve().parents[3] / "migrations"
+from steakhouse.repo import MIGRATIONS_DIR
 
 
 def alembic_config(url: str, migrations_dir: Path | None = None) -> Config:
-    directory = migrations_dir or DEFAULT_MIGRATIONS_DIR
+    directory = migrations_dir or MIGRATIONS_DIR
     if not (directory / "env.py").is_file():
         raise FileNotFoundError(f"no Alembic migrations at {directory} (set STEAKHOUSE_MIGRATIONS_DIR)")
     config = Config()

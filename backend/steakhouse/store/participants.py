@@ -8,7 +8,7 @@ from datetime import datetime
 from sqlalchemy import case, func, select
 from sqlalchemy.orm import Session, selectinload
 
-from steakhouse.store.models import Participant, ParticipantToken, Trial
+from steakhouse.store.models import Participant, ParticipantToken
 from steakhouse.store.types import utcnow
 
 # Participant.status values; "abandoned" and "excluded" are derived (see derived_status).
@@ -197,10 +197,6 @@ def derived_status(participant: Participant, *, active_since: datetime) -> str:
     if participant.last_active_at < active_since:
         return "abandoned"
     return participant.status
-
-
-def trials_of(session: Session, *, participant_id: str) -> list[Trial]:
-    return list(session.scalars(select(Trial).where(Trial.participant_id == participant_id).order_by(Trial.position)))
 
 
 def count_by_version(session: Session, *, study_id: int) -> dict[int, int]:

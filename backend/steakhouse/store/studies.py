@@ -29,10 +29,6 @@ def current_version(session: Session, *, study_id: int) -> StudyVersion | None:
     ).one_or_none()
 
 
-def get_version(session: Session, *, version_id: int) -> StudyVersion | None:
-    return session.get(StudyVersion, version_id)
-
-
 def latest_version_from(session: Session, *, study_id: int, origin: str) -> StudyVersion | None:
     return session.scalars(
         select(StudyVersion)

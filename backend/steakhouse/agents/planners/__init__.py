@@ -1,10 +1,10 @@
-"""The hierarchical planners of the paper; importing this registers them."""
+"""The hierarchical planners of the paper, as factories for agents/registry.py (which imports this
+package; nothing here imports the registry, so the two form no import cycle)."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from steakhouse.agents import registry
 from steakhouse.agents.context import Kitchen
 from steakhouse.agents.planners.config import PlannerConfig
 from steakhouse.agents.planners.hierarchical import HierarchicalPlanner, PlannerMemory
@@ -18,11 +18,9 @@ def baseline(kitchen: Kitchen, params: dict[str, Any]) -> HierarchicalPlanner:
     return HierarchicalPlanner(kitchen, PlannerConfig.from_params(params), fov_aware=False)
 
 
-def _validate(params: dict[str, Any]) -> None:
+def validate(params: dict[str, Any]) -> None:
+    """Raise ValueError (a pydantic ValidationError) for parameters the planners refuse."""
     PlannerConfig.from_params(params)
 
 
-registry.register("fov_aware", fov_aware, _validate)
-registry.register("baseline", baseline, _validate)
-
-__all__ = ["HierarchicalPlanner", "PlannerConfig", "PlannerMemory", "baseline", "fov_aware"]
+__all__ = ["HierarchicalPlanner", "PlannerConfig", "PlannerMemory", "baseline", "fov_aware", "validate"]
