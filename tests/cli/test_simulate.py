@@ -24,6 +24,9 @@ CONTRACT_KEYS = {
     "kb_gap_mean",
     "decision_ms_p50",
     "decision_ms_p95",
+    "actions",
+    "interruptions",
+    "redundant_actions",
 }
 
 
@@ -51,6 +54,8 @@ def test_json_lists_one_object_per_episode_with_the_contract_keys(capsys: pytest
         assert isinstance(r["timesteps"], int) and 0 < r["timesteps"] <= 250
         assert 0 < r["decision_ms_p50"] <= r["decision_ms_p95"]  # timed with the real clock
         assert r["kb_delay"] == 3 and r["fov_degrees"] == 120.0 and r["horizon"] == 250
+        assert r["actions"] == r["robot_actions"] + r["human_actions"]
+        assert 0 <= r["redundant_actions"] <= r["human_actions"] and r["interruptions"] >= 0
     assert err == ""  # no progress bar when stderr is not a terminal
 
 
@@ -95,9 +100,11 @@ def test_table_output(capsys: pytest.CaptureFixture[str]) -> None:
         "planner",
         "runs",
         "timesteps",
+        "actions",
         "completed",
         "kb",
         "gap",
+        "interruptions",
         "decision",
         "ms",
         "p50/p95",

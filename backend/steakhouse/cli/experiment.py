@@ -1,5 +1,6 @@
-"""`steakhouse experiment paper-table [--runs N] [--seed S] [--json]`: the paper's simulation
-table (fov_aware vs baseline on the six sim-set layouts, paired by seed)."""
+"""`steakhouse experiment paper-table [--runs N] [--seed S] [--layouts SET] [--json]`: the paper's
+simulation table (fov_aware vs baseline, paired by seed, on the six sim-set layouts by default):
+timesteps, actions, KB gap and interruptions per layout and overall, each with its paired test."""
 
 from __future__ import annotations
 
@@ -20,19 +21,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--workers", type=_positive_int, default=1, help="worker processes (default 1)")
     t.add_argument("--param", action="append", type=parse_param, default=[], metavar="KEY=VALUE",
                    help="planner parameter for both planners (repeatable)")
+    t.add_argument("--layouts", default="sim", metavar="SET",
+                   help="sim (the simulation set, default), others (the original maps outside it) or all")
     t.add_argument("--json", action="store_true", help="JSON with every episode")
     t.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from steakhouse.domain.layout import sim_set
-    from steakhouse.sim.experiment import PLANNERS, paper_table
+    from steakhouse.sim.experiment import PLANNERS, format_paired, layout_set, paper_table
     from steakhouse.sim.runner import format_table
 
     if args.seed < 0:
         print("steakhouse experiment: error: seed must be non-negative", file=sys.stderr)
         return 2
-    layouts = sim_set()
+    try:
+        layouts = layout_set(args.layouts)
+    except ValueError as exc:
+        print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
+        return 2
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
@@ -51,16 +57,4 @@ def run(args: argparse.Namespace) -> int:
             bar.close()
     if args.json:
         return _emit(json.dumps(table.to_json(), indent=2))
-    lines = [format_table(table.per_layout + table.overall), ""]
-    for metric, test in table.paired.items():
-        lines.append(
-            f"paired ({metric}, {test['n_pairs']} pairs): fov_aware {test['mean_fov_aware']:.2f} vs baseline "
-            f"{test['mean_baseline']:.2f}, mean diff {test['mean_difference']:+.2f}; fov_aware better in "
-            f"{test['fov_aware_better']}, baseline in {test['baseline_better']}, ties {test['ties']}"
-            + (
-                f"; Wilcoxon p = {test['wilcoxon_p']:.2g}, paired t p = {test['t_p']:.2g}"
-                if "wilcoxon_p" in test
-                else ""
-            )
-        )
-    return _emit("\n".join(lines))
+    return _emit("\n".join([format_table(table.per_layout + table.overall), "", format_paired(table)]))

@@ -1,8 +1,13 @@
-"""The paper's simulation table: fov_aware vs baseline on the simulation set, paired by seed.
+"""The paper's simulation table: fov_aware vs baseline, paired by seed.
 
 Both planners play the same layouts with the same seeds against the same simulated human (FOV
-120, kb_delay 3 by default), so each (layout, seed) gives one paired difference. The paired test
-is a Wilcoxon signed-rank test (scipy) on timesteps, with a paired t-test beside it.
+120, kb_delay 3 by default), so each (layout, seed) gives one paired difference. For each measure
+of `METRICS` — timesteps to finish, total low-level actions (the paper's measure), the mean KB
+gap (Hypothesis 1) and interruptions (Hypothesis 2) — the paired test is a Wilcoxon signed-rank
+test (scipy) with a paired t-test beside it, per layout and over all layouts.
+
+The default layouts are the simulation set (the paper's six); `layout_set("others")` gives the
+original maps outside it, where the same direction is expected.
 """
 
 from __future__ import annotations
@@ -14,11 +19,27 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from steakhouse.domain.layout import Layout
+from steakhouse.domain.layout import Layout, available_layouts, sim_set
 from steakhouse.sim.episode import EpisodeResult
 from steakhouse.sim.runner import Summary, make_config, run_many, summarise
 
 PLANNERS = ("fov_aware", "baseline")
+METRICS = ("timesteps", "actions", "kb_gap_mean", "interruptions")
+LAYOUT_SETS = ("sim", "others", "all")
+
+
+def layout_set(name: str) -> list[Layout]:
+    """`sim`: the simulation set; `others`: the original maps outside it (the practice kitchen is
+    not one); `all`: both."""
+    if name not in LAYOUT_SETS:
+        raise ValueError(f"layout set must be one of {', '.join(LAYOUT_SETS)}, got {name!r}")
+    sim = sim_set()
+    if name == "sim":
+        return sim
+    names = {lay.name for lay in sim}
+    others = [lay for lay in available_layouts().values() if lay.name not in names and lay.family != "practice"]
+    others.sort(key=lambda lay: lay.name)
+    return others if name == "others" else sim + others
 
 
 @dataclass
@@ -26,13 +47,16 @@ class PaperTable:
     results: list[EpisodeResult]
     per_layout: list[Summary]
     overall: list[Summary]
-    paired: dict[str, Any]
+    paired: dict[str, Any]  # metric -> paired test over all layouts
+    paired_per_layout: dict[str, dict[str, Any]]  # layout -> metric -> paired test
 
     def to_json(self) -> dict[str, Any]:
         return {
+            "metrics": list(METRICS),
             "per_layout": [s.to_dict() for s in self.per_layout],
             "overall": [s.to_dict() for s in self.overall],
             "paired_test": self.paired,
+            "paired_test_per_layout": self.paired_per_layout,
             "episodes": [r.summary() for r in self.results],
         }
 
@@ -77,9 +101,36 @@ def paper_table(
     for planner in PLANNERS:
         cfg = make_config(planner, params)
         results += run_many(layouts, cfg, runs, seed, clock=clock, workers=workers, progress=progress)
+    per_layout = {
+        lay.name: {m: paired_test([r for r in results if r.layout == lay.name], m) for m in METRICS} for lay in layouts
+    }
     return PaperTable(
         results=results,
         per_layout=summarise(results),
         overall=summarise(results, by=("planner",)),
-        paired={m: paired_test(results, m) for m in ("timesteps", "kb_gap_mean")},
+        paired={m: paired_test(results, m) for m in METRICS},
+        paired_per_layout=per_layout,
     )
+
+
+def format_paired(table: PaperTable) -> str:
+    """One line per layout (and one overall) and measure: the means, the difference, the p values."""
+    header = ("layout", "measure", "fov_aware", "baseline", "diff", "better f/b/tie", "Wilcoxon p", "t-test p")
+    rows = []
+    for layout, tests in [*table.paired_per_layout.items(), ("all", table.paired)]:
+        for metric, t in tests.items():
+            rel = t["relative_difference"]
+            rows.append((
+                layout,
+                metric,
+                f"{t['mean_fov_aware']:.2f}",
+                f"{t['mean_baseline']:.2f}",
+                f"{t['mean_difference']:+.2f}" + (f" ({100 * rel:+.1f}%)" if rel is not None else ""),
+                f"{t['fov_aware_better']}/{t['baseline_better']}/{t['ties']}",
+                f"{t['wilcoxon_p']:.2g}" if "wilcoxon_p" in t else "-",
+                f"{t['t_p']:.2g}" if "t_p" in t else "-",
+            ))
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)

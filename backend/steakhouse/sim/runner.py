@@ -177,8 +177,13 @@ class Summary:
     timesteps_sd: float
     robot_actions_mean: float
     human_actions_mean: float
+    actions_mean: float  # robot + human non-stay actions (the paper's total low-level actions)
+    actions_sd: float
     kb_gap_mean: float
     kb_gap_sd: float
+    interruptions_mean: float
+    interruptions_sd: float
+    redundant_actions_mean: float
     decision_ms_p50: float  # over every decision of the group, not a mean of episode medians
     decision_ms_p95: float
 
@@ -210,6 +215,8 @@ def summarise(results: Iterable[EpisodeResult], by: Sequence[str] = ("layout", "
         ms = np.concatenate([np.asarray(r.decision_ms, dtype=float) for r in group])
         t_mean, t_sd = _mean_sd([r.timesteps for r in group])
         g_mean, g_sd = _mean_sd([r.kb_gap_mean for r in group])
+        a_mean, a_sd = _mean_sd([r.actions for r in group])
+        i_mean, i_sd = _mean_sd([r.interruptions for r in group])
         rows.append(
             Summary(
                 layout=named.get("layout", "all"),
@@ -220,8 +227,13 @@ def summarise(results: Iterable[EpisodeResult], by: Sequence[str] = ("layout", "
                 timesteps_sd=t_sd,
                 robot_actions_mean=float(np.mean([r.robot_actions for r in group])),
                 human_actions_mean=float(np.mean([r.human_actions for r in group])),
+                actions_mean=a_mean,
+                actions_sd=a_sd,
                 kb_gap_mean=g_mean,
                 kb_gap_sd=g_sd,
+                interruptions_mean=i_mean,
+                interruptions_sd=i_sd,
+                redundant_actions_mean=float(np.mean([r.redundant_actions for r in group])),
                 decision_ms_p50=float(np.percentile(ms, 50)) if ms.size else 0.0,
                 decision_ms_p95=float(np.percentile(ms, 95)) if ms.size else 0.0,
             )
@@ -231,15 +243,20 @@ def summarise(results: Iterable[EpisodeResult], by: Sequence[str] = ("layout", "
 
 def format_table(rows: Sequence[Summary]) -> str:
     """A plain-text table, one line per summary row."""
-    header = ("layout", "planner", "runs", "timesteps", "completed", "kb gap", "decision ms p50/p95")
+    header = (
+        "layout", "planner", "runs", "timesteps", "actions", "completed", "kb gap", "interruptions",
+        "decision ms p50/p95",
+    )
     body = [
         (
             r.layout,
             r.planner,
             str(r.runs),
             f"{r.timesteps_mean:.1f} ± {r.timesteps_sd:.1f}",
+            f"{r.actions_mean:.1f} ± {r.actions_sd:.1f}",
             f"{100 * r.completion_rate:.0f}%",
             f"{r.kb_gap_mean:.3f} ± {r.kb_gap_sd:.3f}",
+            f"{r.interruptions_mean:.1f} ± {r.interruptions_sd:.1f}",
             f"{r.decision_ms_p50:.2f} / {r.decision_ms_p95:.2f}",
         )
         for r in rows
