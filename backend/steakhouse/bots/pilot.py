@@ -31,6 +31,7 @@ from steakhouse.analysis import Analysis, AnalysisSpec, run
 from steakhouse.analysis.report import ReportFiles, write_report
 from steakhouse.bots.participant import BotReport
 from steakhouse.bots.swarm import run_bots
+from steakhouse.server.services.analysis import mask_unfinished
 
 EXPORTS = ("trials.csv", "events.csv", "questionnaires.csv", "participants.csv")
 EXTERNAL_ID = "ext_PROLIFIC_PID"
@@ -138,13 +139,7 @@ def pilot_frame(trials_csv: Path, prefix: str, dvs: tuple[str, ...]) -> tuple[pd
     if frame.empty:
         raise PilotError(f"no trials of this pilot ({prefix}-*) in {trials_csv}")
     notes = [f"Simulated pilot: model participants {prefix}-0 … (bots/mind.py), not people."]
-    unfinished = frame["status"] != "done"
-    if unfinished.any():
-        notes.append(f"Trials not done count as missing: {int(unfinished.sum())}.")
-        for dv in dvs:
-            if dv in frame.columns:
-                frame[dv] = frame[dv].mask(unfinished)
-    return frame, notes
+    return frame, [*notes, *mask_unfinished(frame, list(dvs))]
 
 
 def _miss_rate(frame: pd.DataFrame) -> float | None:

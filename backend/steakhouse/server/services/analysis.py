@@ -52,17 +52,19 @@ def analysis_frame(
 ) -> tuple[pd.DataFrame, list[str]]:
     """trials.csv as a frame; trials not done become missing cells, said in the notes."""
     frame = pd.DataFrame(list(trial_rows(session, context)))
-    notes: list[str] = []
     if frame.empty:
         raise NoAnalysableData(f"study {context.study_slug!r} has no trials yet")
+    return frame, mask_unfinished(frame, dvs)
+
+
+def mask_unfinished(frame: pd.DataFrame, dvs: list[str]) -> list[str]:
+    """Make the DVs of trials not done missing cells, in place; the note that says so."""
     # Only finished trials measure a condition; an abandoned trial's partial metrics do not.
     unfinished = frame["status"] != "done"
-    if unfinished.any():
-        notes.append(f"Trials not done (yet) count as missing: {int(unfinished.sum())}.")
     for dv in dvs:
         if dv in frame.columns:
             frame[dv] = frame[dv].mask(unfinished)
-    return frame, notes
+    return [f"Trials not done (yet) count as missing: {int(unfinished.sum())}."] if unfinished.any() else []
 
 
 def study_analysis(

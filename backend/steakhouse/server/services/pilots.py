@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import concurrent.futures
 import contextlib
 import json
 import re
 import secrets
 import sys
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -69,24 +71,30 @@ class Pilot:
 
 
 class PilotRunner:
+    """Made in the app's lifespan (on its event loop); `start` may be called from any thread
+    (FastAPI runs plain `def` routes in a worker thread)."""
+
     def __init__(self, settings: Settings) -> None:
         self.settings = settings
         self.pilots: dict[str, Pilot] = {}
-        self._tasks: set[asyncio.Task[None]] = set()
+        self._loop = asyncio.get_running_loop()
+        self._runs: set[concurrent.futures.Future[None]] = set()
+        self._lock = threading.Lock()  # two requests at once must not both start a pilot
 
     def running(self) -> Pilot | None:
         return next((p for p in self.pilots.values() if p.status == "running"), None)
 
     def start(self, study: str, *, n: int, seed: int) -> Pilot:
-        if self.running() is not None:
-            raise PilotBusy("a pilot is already running on this server; wait for it to finish")
-        pilot_id = f"pl_{secrets.token_hex(6)}"
-        out = self.settings.data_dir / "pilots" / pilot_id
-        pilot = Pilot(pilot_id, study, n, seed, out)
-        self.pilots[pilot_id] = pilot
-        task = asyncio.create_task(self._run(pilot), name=f"pilot-{pilot_id}")
-        self._tasks.add(task)
-        task.add_done_callback(self._tasks.discard)
+        with self._lock:
+            if self.running() is not None:
+                raise PilotBusy("a pilot is already running on this server; wait for it to finish")
+            pilot_id = f"pl_{secrets.token_hex(6)}"
+            out = self.settings.data_dir / "pilots" / pilot_id
+            pilot = Pilot(pilot_id, study, n, seed, out)
+            self.pilots[pilot_id] = pilot
+        run = asyncio.run_coroutine_threadsafe(self._run(pilot), self._loop)
+        self._runs.add(run)
+        run.add_done_callback(self._runs.discard)
         return pilot
 
     async def _run(self, pilot: Pilot) -> None:
@@ -129,9 +137,9 @@ class PilotRunner:
             if pilot.process is not None and pilot.process.returncode is None:
                 with contextlib.suppress(ProcessLookupError):
                     pilot.process.terminate()
-        for task in list(self._tasks):
-            with contextlib.suppress(asyncio.CancelledError, Exception):
-                await asyncio.wait_for(task, 10)
+        for run in list(self._runs):
+            with contextlib.suppress(concurrent.futures.CancelledError, Exception):
+                await asyncio.wait_for(asyncio.wrap_future(run), 10)
 
 
 async def _read_all(stream: asyncio.StreamReader | None) -> str:
