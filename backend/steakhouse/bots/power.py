@@ -36,7 +36,7 @@ from steakhouse.bots.mind import ModelMind, noise_levels
 from steakhouse.domain.layout import Layout
 from steakhouse.domain.seeding import make_rng
 from steakhouse.perception.fov import FovConfig
-from steakhouse.server.game.metrics import trial_metrics
+from steakhouse.sim.measures import trial_measures
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ def play_episode(design: PowerDesign, index: int, level: int, seed: int) -> Epis
     mind = ModelMind(k, make_rng(seed, "participant", 1), design.levels[level])
     trial = play_trial(k, _policy(condition, design.fov_degrees, design.kb_delay), mind, seed=seed,
                        max_ticks=condition.max_ticks)
-    return Episode(condition.key, level, seed, trial_metrics(trial.rows))
+    return Episode(condition.key, level, seed, trial_measures(trial.rows))
 
 
 def episode_jobs(design: PowerDesign, per_level: int, seed: int) -> list[tuple[int, int, int]]:

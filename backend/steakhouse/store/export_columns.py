@@ -1,7 +1,8 @@
 """The columns of the CSV exports: name, type, unit and how each value is computed.
 
 One list per file, in the order the file writes them (that order is stable: new columns are
-only ever appended). The codebook is generated from these same specs, so a column cannot be
+appended, except where DESIGN.md's trials.csv contract places them: the paper's measures follow
+`interruptions`). The codebook is generated from these same specs, so a column cannot be
 exported without being documented. Columns that depend on the study (recruitment ids,
 questionnaire items) are built by the `*_columns` functions from an `ExportContext`.
 """
@@ -195,7 +196,9 @@ def participant_columns(context: ExportContext) -> list[Column]:
 
 
 # Metrics of a finished trial: the game loop computes them with
-# `steakhouse.server.game.metrics.trial_metrics` over the trial's events (events.csv).
+# `steakhouse.server.game.metrics.trial_metrics` over the trial's events (events.csv); the
+# paper's measures in it are `steakhouse.sim.measures.trial_measures`, the function simulation
+# uses, so a simulated episode and a participant's trial are measured alike.
 METRIC_COLUMNS: tuple[Column, ...] = (
     Column(
         "completed",
@@ -213,9 +216,32 @@ METRIC_COLUMNS: tuple[Column, ...] = (
     Column(
         "interruptions",
         "integer",
-        "Ticks whose human action was a direct command (events.interrupt = true).",
+        "Ticks where the human abandoned or changed its subtask before finishing it "
+        "(events.interrupt = true): a direct command (arrow keys / interact) applied, or a new "
+        "subtask picked while the current one was unfinished (paper Sec. VII-A).",
         "ticks",
     ),
+    Column(
+        "interruption_rate",
+        "number",
+        "interruptions per 100 timesteps (100 × interruptions / timesteps).",
+        "per 100 ticks",
+    ),
+    Column(
+        "redundant_actions",
+        "integer",
+        "The human's non-stay actions taken while pursuing a subtask that was later abandoned "
+        "(ended by an interrupt, not completed): steps spent on work that was undone.",
+        "actions",
+    ),
+    Column(
+        "actions",
+        "integer",
+        "human_actions + robot_actions: the paper's total low-level actions.",
+        "actions",
+    ),
+    Column("human_actions", "integer", "The human's non-stay actions (moves and interacts).", "actions"),
+    Column("robot_actions", "integer", "The robot's non-stay actions (moves and interacts).", "actions"),
     Column(
         "subtask_picks",
         "integer",
