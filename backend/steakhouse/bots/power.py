@@ -20,10 +20,8 @@ an episode; it is not simulated. Practice trials are not analysed and not played
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -37,6 +35,7 @@ from steakhouse.domain.layout import Layout
 from steakhouse.domain.seeding import make_rng
 from steakhouse.perception.fov import FovConfig
 from steakhouse.sim.measures import trial_measures
+from steakhouse.sim.runner import map_ordered
 
 
 @dataclass(frozen=True)
@@ -127,25 +126,8 @@ def build_pool(
     jobs = episode_jobs(design, per_level, seed)
     for c in range(len(design.conditions)):
         _policy(design.conditions[c], design.fov_degrees, design.kb_delay)  # fail fast on a bad planner
-    workers = workers or os.cpu_count() or 1
-    if workers <= 1:
-        out = []
-        for job in jobs:
-            episode = play_episode(design, *job)
-            out.append(episode)
-            if progress:
-                progress(episode)
-        return out
-    results: list[Episode | None] = [None] * len(jobs)
-    # spawn, not fork: the caller may have threads; each worker builds its kitchens once (cached).
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(play_episode, design, *job): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            episode = future.result()
-            results[futures[future]] = episode
-            if progress:
-                progress(episode)
-    return [e for e in results if e is not None]
+    return map_ordered(play_episode, [(design, *job) for job in jobs], workers=workers or os.cpu_count() or 1,
+                       progress=progress)
 
 
 def by_condition(episodes: Sequence[Episode]) -> dict[tuple[str, ...], dict[int, list[dict[str, Any]]]]:

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from steakhouse.perception.fov import FovConfig
 from steakhouse.sim.episode import EpisodeResult, run_episode
 
 Clock = Callable[[], float]
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -141,19 +142,31 @@ def run_many(
         raise ValueError("a time budget needs a clock")
     for layout in layouts:
         _policy(layout, cfg)  # fail fast on an unknown planner or a bad parameter
-    jobs = [(layout, s) for layout in layouts for s in range(seed, seed + runs)]
+    jobs = [(layout, cfg, s, clock) for layout in layouts for s in range(seed, seed + runs)]
+    return map_ordered(run_one, jobs, workers=workers, progress=progress)
+
+
+def map_ordered(
+    fn: Callable[..., T],
+    jobs: Sequence[tuple[Any, ...]],
+    *,
+    workers: int,
+    progress: Callable[[T], None] | None = None,
+) -> list[T]:
+    """`fn(*job)` for every job, results in job order; in `workers` processes when > 1 (`fn` and
+    the jobs must pickle). `progress` gets each result as it comes, in completion order."""
     if workers <= 1 or len(jobs) == 1:
         results = []
-        for layout, s in jobs:
-            result = run_one(layout, cfg, s, clock)
+        for job in jobs:
+            result = fn(*job)
             results.append(result)
             if progress:
                 progress(result)
         return results
-    out: list[EpisodeResult | None] = [None] * len(jobs)
+    out: list[T | None] = [None] * len(jobs)
     # spawn, not fork: the caller (a server, a notebook) may have threads running.
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_one, layout, cfg, s, clock): i for i, (layout, s) in enumerate(jobs)}
+        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
         for future in as_completed(futures):
             result = future.result()
             out[futures[future]] = result
@@ -267,4 +280,4 @@ def format_table(rows: Sequence[Summary]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["RunConfig", "Summary", "format_table", "make_config", "run_many", "run_one", "summarise"]
+__all__ = ["RunConfig", "Summary", "format_table", "make_config", "map_ordered", "run_many", "run_one", "summarise"]
