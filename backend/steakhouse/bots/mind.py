@@ -12,7 +12,7 @@ its frames:
   counts as a tick of not looking. The static kitchen map (where the stations are) comes from the
   layout file, as a participant knows the kitchen from the instructions and practice.
 - **Its choice** is the simulated human's greedy rule (`agents.human_model.choose_subtask`) on
-  that KB: the same rule the robot's planner assumes.
+  that KB, ties broken at random with its own generator: the rule the robot's planner assumes.
 - **Interrupts**: while a subtask runs, if the rule on the current KB now wants another one (a
   station found taken, a carried object to set down, the subtask made pointless), it sends an
   `interrupt` ("stay": halt) and picks anew on the next frame. A subtask it picked at random is
@@ -171,7 +171,9 @@ class ModelMind:
 
     def wanted(self, holding: str | None, current: str | None) -> str:
         kb = self.knowledge
-        return choose_subtask(self.kitchen, kb.kb.values, holding, kb.partner_holding, current)
+        # Ties among equally good subtasks are broken at random (the simulated human's default),
+        # keeping the one being pursued when it is among them.
+        return choose_subtask(self.kitchen, kb.kb.values, holding, kb.partner_holding, current, self.rng)
 
     def _feasible(self, holding: str | None) -> list[str]:
         ok = feasible(self.kitchen, self.knowledge.kb.values, holding)
