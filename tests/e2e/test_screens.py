@@ -12,6 +12,7 @@ import io
 import secrets
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -219,8 +220,28 @@ def assert_fits(page: Page, *, touch: bool = False) -> dict[str, Any]:
     return m
 
 
+def _size(box: list[float]) -> tuple[float, float]:
+    return box[2] - box[0], box[3] - box[1]
+
+
 def _area(box: list[float]) -> float:
-    return (box[2] - box[0]) * (box[3] - box[1])
+    width, height = _size(box)
+    return width * height
+
+
+@contextmanager
+def _trial_page(
+    browser: Browser, server: LiveServer, slug: str, device: dict[str, Any], size: tuple[int, int]
+) -> Iterator[Page]:
+    """A participant of `slug` in a trial, in a window of `size`; no page errors meanwhile."""
+    context = _context(browser, {**device, "viewport": {"width": size[0], "height": size[1]}})
+    try:
+        page = _page(context)
+        _start_first_trial(page, f"{server.base_url}/study/{slug}?PROLIFIC_PID={slug}-{secrets.token_hex(4)}")
+        yield page
+        assert page.js_errors == []  # type: ignore[attr-defined]
+    finally:
+        context.close()
 
 
 def _resize_and_check(page: Page, width: int, height: int, *, touch: bool = False) -> dict[str, Any]:
@@ -245,17 +266,13 @@ def test_kitchen_and_every_task_fit_without_scrolling(
     browser: Browser, screens_server: LiveServer, shots: Path, device: dict[str, Any], size: tuple[int, int]
 ) -> None:
     touch = bool(device.get("has_touch"))
-    context = _context(browser, {**device, "viewport": {"width": size[0], "height": size[1]}})
-    try:
-        page = _page(context)
-        _start_first_trial(page, f"{screens_server.base_url}/study/fit?PROLIFIC_PID=fit-{secrets.token_hex(4)}")
+    with _trial_page(browser, screens_server, "fit", device, size) as page:
         first = assert_fits(page, touch=touch)
         assert len(first["buttons"]) == 6  # empty-handed: every pick-up and station task at once
         name = f"{'touch-' if touch else ''}{size[0]}x{size[1]}"
         page.screenshot(path=str(shots / f"fit-{name}.png"))
         # The canvas uses the room the panel leaves.
-        canvas_w = first["canvas"][2] - first["canvas"][0]
-        canvas_h = first["canvas"][3] - first["canvas"][1]
+        canvas_w, canvas_h = _size(first["canvas"])
         assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.45 * size[1], f"canvas {canvas_w}x{canvas_h} is small"
         if device is TOUCH_LAPTOP:
             _resize_and_check(page, 1280, 720, touch=True)
@@ -271,29 +288,19 @@ def test_kitchen_and_every_task_fit_without_scrolling(
             tall = _resize_and_check(page, 700, 1000)
             assert tall["buttons"][0][1][1] > tall["canvas"][3], "panel not under the kitchen"
             page.screenshot(path=str(shots / "fit-700x1000.png"))
-        assert page.js_errors == []  # type: ignore[attr-defined]
-    finally:
-        context.close()
 
 
 @pytest.mark.parametrize(("device", "size"), [(DESKTOP, (1024, 600)), (PHONE, (390, 844))], ids=["1024x600", "phone"])
 def test_first_person_view_fits_the_same_way(
     gl_browser: Browser, screens_server: LiveServer, shots: Path, device: dict[str, Any], size: tuple[int, int]
 ) -> None:
-    touch = bool(device.get("has_touch"))
-    context = _context(gl_browser, {**device, "viewport": {"width": size[0], "height": size[1]}})
-    try:
-        page = _page(context)
-        _start_first_trial(page, f"{screens_server.base_url}/study/fitfp?PROLIFIC_PID=fitfp-{secrets.token_hex(4)}")
-        m = assert_fits(page, touch=touch)
-        canvas_w, canvas_h = m["canvas"][2] - m["canvas"][0], m["canvas"][3] - m["canvas"][1]
+    with _trial_page(gl_browser, screens_server, "fitfp", device, size) as page:
+        m = assert_fits(page, touch=bool(device.get("has_touch")))
+        canvas_w, canvas_h = _size(m["canvas"])
         assert canvas_w >= 0.5 * size[0] or canvas_h >= 0.4 * size[1], f"3-D view {canvas_w}x{canvas_h} is small"
         page.screenshot(path=str(shots / f"fit-first-person-{size[0]}x{size[1]}.png"))
-        if not touch:
+        if not device.get("has_touch"):
             _resize_and_check(page, 1280, 720)
-        assert page.js_errors == []  # type: ignore[attr-defined]
-    finally:
-        context.close()
 
 
 def test_no_webgl_for_a_first_person_study_is_screened_out_with_its_reason(
