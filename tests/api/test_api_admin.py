@@ -73,7 +73,7 @@ def test_invalid_configs_are_refused_with_every_problem(live: LiveServer) -> Non
         bad = DEMO.replace("kb_delay = 3", "kb_dealy = 3").replace('"island_1"', '"nowhere"')
         response = http.put("/api/admin/studies/demo", json={"toml": bad})
         assert response.status_code == 422
-        problems = response.json()["detail"]["problems"]
+        problems = [p["msg"] for p in response.json()["detail"] if p["type"] == "study_config"]
         assert any("kb_dealy: unknown key" in p for p in problems), problems
         layout = http.put("/api/admin/studies/demo", json={"toml": DEMO.replace('"island_1"', '"nowhere"')})
         assert layout.status_code == 422

@@ -107,7 +107,9 @@ def test_questionnaire_validation_and_repeat_posts(live: LiveServer) -> None:
         del bad["teammate"]
         rejected = http.post(url, headers=auth, json={"answers": bad})
         assert rejected.status_code == 422
-        problems = rejected.json()["detail"]["problems"]
+        detail = rejected.json()["detail"]
+        assert all(p["loc"][:2] == ["body", "answers"] and p["type"] == "questionnaire_answer" for p in detail)
+        problems = {p["loc"][2]: p["msg"] for p in detail}
         assert set(problems) == {"trust", "tlx_effort", "bogus", "teammate"}
         assert problems["teammate"] == "required"
 
@@ -143,9 +145,12 @@ def test_entry_needs_an_identifying_recruitment_id(live: LiveServer) -> None:
     with live.client() as http:
         missing = http.post("/api/studies/paper_2x2/participants", json={"external_ids": {"STUDY_ID": "s"}})
         assert missing.status_code == 422
-        assert "PROLIFIC_PID" in missing.text
-        bad_key = http.post("/api/studies/paper_2x2/participants", json={"external_ids": {"bad key": "x"}})
-        assert bad_key.status_code == 422
+        [problem] = missing.json()["detail"]
+        assert problem["loc"] == ["body", "external_ids"] and "PROLIFIC_PID" in problem["msg"]
+        for ids in ({}, {"bad key": "x", "participant": "a"}, {"PROLIFIC_PID": "   "}):
+            refused = http.post("/api/studies/paper_2x2/participants", json={"external_ids": ids})
+            assert refused.status_code == 422, ids
+            assert isinstance(refused.json()["detail"], list) and refused.json()["detail"], refused.text
         nowhere = http.post("/api/studies/nope/participants", json={"external_ids": {"participant": "a"}})
         assert nowhere.status_code == 404
 

@@ -207,4 +207,4 @@ def test_dashboard_report_and_plot(played: Played) -> None:
     assert page.text.count('src="data:image/png;base64,') == 2
     assert "<h2>kb_gap_mean</h2>" in page.text
     assert plot.status_code == 200 and plot.content.startswith(b"\x89PNG\r\n\x1a\n")
-    assert bad.status_code == 422 and "'nonsense' not in the data" in bad.json()["detail"]
+    assert bad.status_code == 422 and "'nonsense' not in the data" in bad.json()["detail"][0]["msg"]

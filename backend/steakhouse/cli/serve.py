@@ -84,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
         # The app's own logging config stays; uvicorn adds its access log.
         log_config=None,
         timeout_graceful_shutdown=5,
+        # h11 (not httptools, which has no limit) so that a request line + headers over
+        # header_limit_bytes is refused (400) instead of buffered: 200 KB of headers were taken.
+        # Neither parser times out a slow header: the proxy in front does (README, deploy/).
+        http="h11",
+        h11_max_incomplete_event_size=settings.header_limit_bytes,
         # Game messages are tiny (the game refuses over 4 KiB with an `error`); a frame above
         # this is not even read into memory: uvicorn closes that socket (1009), the trial pauses.
         ws_max_size=64 * 1024,

@@ -9,6 +9,7 @@ from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
+from steakhouse.server.ratelimit import RateLimiter, retry_after_header
 from steakhouse.server.services.auth import participant_for_token, token_matches
 from steakhouse.server.state import AppState
 from steakhouse.store.models import Participant
@@ -58,3 +59,17 @@ def require_admin(state: StateDep, credentials: BearerDep) -> None:
 # Routers for admin routes declare `dependencies=[Depends(require_admin)]`; a single route can
 # take `_: AdminDep` instead.
 AdminDep = Annotated[None, Depends(require_admin)]
+
+
+def limit_entries(request: Request) -> None:
+    """429 with Retry-After once this client address has used up its entry bucket."""
+    limiter: RateLimiter | None = request.app.state.entry_limiter
+    if limiter is None:
+        return
+    wait = limiter.take(request.client.host if request.client else "unknown")
+    if wait > 0:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            detail="too many entries from this address; try again shortly",
+            headers={"Retry-After": retry_after_header(wait)},
+        )

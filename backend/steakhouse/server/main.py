@@ -8,7 +8,11 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
+from steakhouse.server.errors import install_error_handlers
 from steakhouse.server.game.manager import TrialManager
+from steakhouse.server.limits import BodyLimitMiddleware, route_limits
+from steakhouse.server.log_filters import install_log_filters
+from steakhouse.server.ratelimit import RateLimiter
 from steakhouse.server.routes import (
     admin,
     exports,
@@ -54,6 +58,15 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
     install_database_unavailable(app)
     for module in (health, studies, participants, screening, trials, admin, exports, pilots, pages, ws):
         app.include_router(module.router)
+    install_error_handlers(app)
+    install_log_filters()
+    default_limit, limits = route_limits(body_limit=settings.body_limit_bytes, upload_limit=settings.upload_limit_bytes)
+    app.add_middleware(BodyLimitMiddleware, default_limit=default_limit, routes=limits)
+    app.state.entry_limiter = (
+        RateLimiter(rate=settings.entry_rate_per_s, burst=settings.entry_burst)
+        if settings.entry_rate_per_s > 0
+        else None
+    )
     if settings.frontend_dir.is_dir():
         app.mount("/static", StaticFiles(directory=settings.frontend_dir), name="static")
     return app

@@ -9,6 +9,11 @@ STEAKHOUSE_FRONTEND_DIR   browser pages served at /static (default: the repo's f
 STEAKHOUSE_MIGRATIONS_DIR Alembic scripts (default: the repo's migrations/)
 STEAKHOUSE_TICK_HZ        overrides every study's tick rate (demos, bots, tests)
 STEAKHOUSE_INSTANCE_ID    this instance's name among several on one PostgreSQL (default host:port)
+STEAKHOUSE_BODY_LIMIT_BYTES    request body limit of every route but the study upload (16 KiB)
+STEAKHOUSE_UPLOAD_LIMIT_BYTES  body limit of PUT /api/admin/studies/{slug} (1 MiB)
+STEAKHOUSE_HEADER_LIMIT_BYTES  request line + headers, larger is refused with 400 (16 KiB)
+STEAKHOUSE_ENTRY_RATE_PER_S    entries per second per client address, refilled (5; 0 = no limit)
+STEAKHOUSE_ENTRY_BURST         entries one address may make at once (300)
 """
 
 from __future__ import annotations
@@ -37,6 +42,12 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
     instance_id: str | None = Field(default=None, min_length=1, max_length=128)
+    # Request limits (server/limits.py, server/ratelimit.py); every one is checked before parsing.
+    body_limit_bytes: int = Field(default=16 * 1024, ge=1024)
+    upload_limit_bytes: int = Field(default=1024 * 1024, ge=1024)
+    header_limit_bytes: int = Field(default=16 * 1024, ge=4096)
+    entry_rate_per_s: float = Field(default=5.0, ge=0)
+    entry_burst: int = Field(default=300, ge=1)
 
     @property
     def resolved_database_url(self) -> str:

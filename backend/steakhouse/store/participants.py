@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import case, func, select
+from sqlalchemy import case, delete, func, select
 from sqlalchemy.orm import Session, selectinload
 
 from steakhouse.store.models import Participant, ParticipantToken
@@ -54,6 +54,25 @@ def participant_for_token(session: Session, *, token_hash: str) -> Participant |
 def add_token(session: Session, *, participant_id: str, token_hash: str) -> None:
     session.add(ParticipantToken(participant_id=participant_id, token_hash=token_hash))
     session.flush()
+
+
+def prune_tokens(session: Session, *, participant_id: str, newest_hash: str, keep: int) -> int:
+    """Deletes all but `keep` of the participant's tokens: `newest_hash` (the one just handed
+    out, kept whatever the clock says) and the most recent others. Returns how many went."""
+    others = (
+        select(ParticipantToken.token_hash)
+        .where(ParticipantToken.participant_id == participant_id, ParticipantToken.token_hash != newest_hash)
+        .order_by(ParticipantToken.created_at.desc(), ParticipantToken.token_hash)
+        .limit(max(0, keep - 1))
+    )
+    result = session.execute(
+        delete(ParticipantToken).where(
+            ParticipantToken.participant_id == participant_id,
+            ParticipantToken.token_hash != newest_hash,
+            ParticipantToken.token_hash.not_in(others.scalar_subquery()),
+        )
+    )
+    return result.rowcount or 0
 
 
 def create_participant(

@@ -88,8 +88,9 @@ function configLoader(onLoaded) {
       status.classList.remove("message");
       setTimeout(onLoaded, 1200);
     } catch (err) {
-      const problems = err instanceof ApiError ? err.body?.detail?.problems : null;
-      status.replaceChildren(h("p", {}, err.message), problems ? h("ul", {}, problems.map((p) => h("li", {}, p))) : null);
+      // A 422 lists every problem of the config ({loc, msg, type} each); other errors are a sentence.
+      const problems = err instanceof ApiError && err.status === 422 && Array.isArray(err.body?.detail) ? err.body.detail.map((p) => p.msg) : null;
+      status.replaceChildren(h("p", {}, problems ? "Invalid study config:" : err.message), problems ? h("ul", {}, problems.map((p) => h("li", {}, p))) : null);
     } finally {
       submit.disabled = false;
     }

@@ -14,7 +14,8 @@ function reasonOf(body, status) {
   const detail = body?.detail ?? body?.message ?? body?.error;
   if (typeof detail === "string") return detail;
   if (Array.isArray(detail)) {
-    return detail.map((d) => (d.loc ? `${d.loc.slice(1).join(".")}: ${d.msg}` : (d.msg ?? JSON.stringify(d)))).join("; ");
+    // {loc, msg, type} problems; loc[0] is "body"/"query"/"path", the rest names the field (if any).
+    return detail.map((d) => (d.loc?.length > 1 ? `${d.loc.slice(1).join(".")}: ${d.msg}` : (d.msg ?? JSON.stringify(d)))).join("; ");
   }
   if (detail && typeof detail === "object") return detail.message ?? JSON.stringify(detail);
   return `request failed (HTTP ${status})`;

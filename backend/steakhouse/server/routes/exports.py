@@ -24,6 +24,8 @@ from steakhouse.analysis import AnalysisInputError, DvAnalysis
 from steakhouse.analysis.plot import interaction_png
 from steakhouse.analysis.report import document, render_html
 from steakhouse.server.deps import SessionDep, StateDep, require_admin
+from steakhouse.server.errors import problem, unprocessable
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.services.analysis import (
     DEFAULT_DVS,
     StudyAnalysis,
@@ -38,7 +40,12 @@ from steakhouse.store.codebook import codebook_markdown
 from steakhouse.store.export import TABLES
 from steakhouse.store.models import Study
 
-router = APIRouter(prefix="/api/admin", tags=["exports"], dependencies=[Depends(require_admin)])
+router = APIRouter(
+    prefix="/api/admin",
+    tags=["exports"],
+    dependencies=[Depends(require_admin)],
+    responses=error_responses(401, 404, 422),
+)
 
 # Exports hold personal data (recruitment ids): never keep them in a browser or proxy cache.
 NO_STORE = {"Cache-Control": "no-store"}
@@ -115,7 +122,7 @@ def _analyse(
             include_excluded=include_excluded,
         )
     except (AnalysisInputError, ValueError) as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=str(exc)) from None
+        raise unprocessable([problem(["query"], str(exc), "analysis_input")]) from None
 
 
 @router.get("/studies/{slug}/analysis", response_model=StudyAnalysisPublic)

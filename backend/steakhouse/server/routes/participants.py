@@ -6,9 +6,11 @@ its own participant: another id in the path is a 403. Responses never name a tri
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, status
+from fastapi import APIRouter, Depends, HTTPException, status
 
-from steakhouse.server.deps import CurrentParticipant, SessionDep, StateDep
+from steakhouse.server.deps import CurrentParticipant, SessionDep, StateDep, limit_entries
+from steakhouse.server.errors import problem, unprocessable
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.schemas.participant import (
     EntryCreate,
     EntryPublic,
@@ -29,16 +31,19 @@ router = APIRouter(tags=["participants"])
     "/api/studies/{slug}/participants",
     response_model=EntryPublic,
     status_code=status.HTTP_201_CREATED,
+    responses=error_responses(404, 413, 422, 429),
+    dependencies=[Depends(limit_entries)],
 )
 def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateDep) -> EntryPublic:
     """Enter a study, or resume: the same recruitment id returns the same participant and
-    assignment (with a fresh token; earlier tokens stay valid). Always 201, `resumed` tells."""
+    assignment (with a fresh token; the few latest earlier tokens stay valid, older ones are
+    dropped). Always 201, `resumed` tells. Entries are rate-limited per client address (429)."""
     try:
         entry = enroll(session, slug=slug, external_ids=body.external_ids, planner_names=state.planner_names)
     except StudyNotFound:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}") from None
-    except MissingIdentity as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=str(exc)) from None
+    except MissingIdentity as exc:  # the schema requires one already; enroll checks again
+        raise unprocessable([problem(["body", "external_ids"], str(exc), "missing_identity")]) from None
     except ScreenedOut as exc:
         raise HTTPException(
             status.HTTP_409_CONFLICT,
@@ -101,13 +106,19 @@ def progress_public(progress: flow.Progress) -> ProgressPublic:
     )
 
 
-@router.get("/api/participants/{participant_id}", response_model=ProgressPublic)
+@router.get(
+    "/api/participants/{participant_id}", response_model=ProgressPublic, responses=error_responses(401, 403, 422)
+)
 def read_progress(participant_id: str, participant: CurrentParticipant, session: SessionDep) -> ProgressPublic:
     """Progress and the next step; `completion_code` (and `redirect_url`) once finished."""
     return progress_public(flow.progress(session, participant=_own(participant_id, participant)))
 
 
-@router.post("/api/participants/{participant_id}/consent", response_model=ProgressPublic)
+@router.post(
+    "/api/participants/{participant_id}/consent",
+    response_model=ProgressPublic,
+    responses=error_responses(401, 403, 422),
+)
 def give_consent(participant_id: str, participant: CurrentParticipant, session: SessionDep) -> ProgressPublic:
     """Record consent (idempotent: the first time is kept)."""
     return progress_public(flow.consent(session, participant=_own(participant_id, participant)))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, HTTPException, status
 
 from steakhouse.server.deps import SessionDep
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.schemas.study import RequirementsPublic, StudyPublic
 from steakhouse.server.services.catalog import config_of
 from steakhouse.store import studies as study_store
@@ -13,7 +14,7 @@ from steakhouse.study.screening import needs_webgl
 router = APIRouter(prefix="/api/studies", tags=["studies"])
 
 
-@router.get("/{slug}", response_model=StudyPublic)
+@router.get("/{slug}", response_model=StudyPublic, responses=error_responses(404, 422))
 def read_study(slug: str, session: SessionDep) -> StudyPublic:
     study = study_store.get_study(session, slug=slug)
     version = study_store.current_version(session, study_id=study.id) if study else None

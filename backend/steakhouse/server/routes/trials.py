@@ -5,6 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, HTTPException, Response, status
 
 from steakhouse.server.deps import CurrentParticipant, SessionDep, StateDep
+from steakhouse.server.errors import problem, unprocessable
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.schemas.participant import (
     AnswersCreate,
     AnswersPublic,
@@ -29,7 +31,7 @@ def _own_trial(session: SessionDep, trial_id: str, participant: Participant) -> 
     return trial
 
 
-@router.get("/{trial_id}", response_model=TrialDetailPublic)
+@router.get("/{trial_id}", response_model=TrialDetailPublic, responses=error_responses(401, 404, 422))
 def read_trial(
     trial_id: str, participant: CurrentParticipant, session: SessionDep, state: StateDep
 ) -> TrialDetailPublic:
@@ -59,7 +61,10 @@ def read_trial(
     "/{trial_id}/questionnaire",
     response_model=AnswersPublic,
     status_code=status.HTTP_201_CREATED,
-    responses={200: {"description": "the same answers were already stored"}},
+    responses={
+        200: {"description": "the same answers were already stored"},
+        **error_responses(401, 404, 409, 413, 422),
+    },
 )
 def submit_questionnaire(
     trial_id: str,
@@ -74,6 +79,11 @@ def submit_questionnaire(
     try:
         saved = flow.submit_answers(session, participant=participant, trial=trial, answers=body.answers)
     except flow.QuestionnaireRejected as exc:
+        if exc.problems:
+            problems = [
+                problem(["body", "answers", item], msg, "questionnaire_answer") for item, msg in exc.problems.items()
+            ]
+            raise unprocessable(problems) from None
         raise HTTPException(exc.status, detail=exc.detail) from None
     if not saved.created:
         response.status_code = status.HTTP_200_OK

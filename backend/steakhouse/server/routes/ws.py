@@ -8,37 +8,16 @@ docs/websocket.md.
 
 Both are thin: the TrialManager on app.state.trials does the work. The token travels in the
 query string (browsers cannot set headers on a websocket), so uvicorn's connection log lines
-have it redacted.
+have it redacted (server/log_filters.py).
 """
 
 from __future__ import annotations
-
-import logging
-import re
 
 from fastapi import APIRouter, WebSocket
 
 from steakhouse.server.game.manager import TrialManager
 
 router = APIRouter(tags=["websockets"])
-
-_TOKEN = re.compile(r"(token=)[^&\s\"]+")
-
-
-class RedactTokens(logging.Filter):
-    """Replaces `token=<secret>` in log records with `token=***`."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        if isinstance(record.args, tuple) and any(isinstance(a, str) and "token=" in a for a in record.args):
-            record.args = tuple(_TOKEN.sub(r"\1***", a) if isinstance(a, str) else a for a in record.args)
-        elif isinstance(record.msg, str) and "token=" in record.msg:
-            record.msg = _TOKEN.sub(r"\1***", record.msg)
-        return True
-
-
-for _name in ("uvicorn.error", "uvicorn.access"):
-    if not any(isinstance(f, RedactTokens) for f in logging.getLogger(_name).filters):
-        logging.getLogger(_name).addFilter(RedactTokens())
 
 
 def _manager(websocket: WebSocket) -> TrialManager:

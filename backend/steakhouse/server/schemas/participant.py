@@ -4,10 +4,31 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
+
+from steakhouse.server.services.enrollment import IDENTITY_KEYS
 
 ExternalKey = Annotated[str, StringConstraints(pattern=r"^[A-Za-z][A-Za-z0-9_]{0,63}$")]
-ExternalValue = Annotated[str, StringConstraints(min_length=1, max_length=128, strip_whitespace=True)]
+# Not blank: surrounding blanks are stripped, and what is left must still hold a character.
+ExternalValue = Annotated[str, StringConstraints(min_length=1, max_length=128, strip_whitespace=True, pattern=r"\S")]
+
+
+def _has_identity(ids: dict[str, str]) -> dict[str, str]:
+    if not any(ids.get(key) for key in IDENTITY_KEYS):
+        raise ValueError(f"needs one of: {', '.join(IDENTITY_KEYS)}")
+    return ids
+
+
+# Keys by pattern (`patternProperties`, no other keys), at most 16, one identifying key required
+# (`anyOf` of `required`): the schema admits what enrollment accepts.
+ExternalIds = Annotated[
+    dict[ExternalKey, ExternalValue],
+    Field(
+        max_length=16,
+        json_schema_extra={"additionalProperties": False, "anyOf": [{"required": [key]} for key in IDENTITY_KEYS]},
+    ),
+    AfterValidator(_has_identity),
+]
 
 
 class EntryCreate(BaseModel):
@@ -16,7 +37,7 @@ class EntryCreate(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    external_ids: dict[ExternalKey, ExternalValue] = Field(max_length=16)
+    external_ids: ExternalIds
 
 
 class TrialPublic(BaseModel):

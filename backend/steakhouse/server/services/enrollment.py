@@ -84,11 +84,18 @@ def active_cutoff(config: StudyConfig, now: datetime) -> datetime:
     return now - timedelta(minutes=config.session_timeout_minutes)
 
 
+# Tokens kept per participant: re-entry hands out a new one each time, and a page still open
+# in another tab keeps working with one of the last few; older ones are deleted.
+TOKENS_KEPT = 5
+
+
 def _resume(session: Session, participant: Participant, check: CheckRecord | None) -> Enrollment:
     if check is not None:
         participant_store.record_check(session, participant=participant, check=check)
     token = new_token()
-    participant_store.add_token(session, participant_id=participant.id, token_hash=hash_token(token))
+    token_hash = hash_token(token)
+    participant_store.add_token(session, participant_id=participant.id, token_hash=token_hash)
+    participant_store.prune_tokens(session, participant_id=participant.id, newest_hash=token_hash, keep=TOKENS_KEPT)
     participant.last_active_at = utcnow()
     session.commit()
     return Enrollment(participant=participant, token=token, resumed=True)

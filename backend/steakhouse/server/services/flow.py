@@ -81,12 +81,14 @@ def consent(session: Session, *, participant: Participant) -> Progress:
 
 
 class QuestionnaireRejected(Exception):
-    """The answers cannot be taken: `status` is the HTTP status, `detail` says why."""
+    """The answers cannot be taken: `status` is the HTTP status, `detail` says why, and for
+    invalid answers (422) `problems` maps each item id to what is wrong with its answer."""
 
-    def __init__(self, status: int, detail: object) -> None:
-        super().__init__(str(detail))
+    def __init__(self, status: int, detail: str, problems: Mapping[str, str] | None = None) -> None:
+        super().__init__(detail)
         self.status = status
         self.detail = detail
+        self.problems = dict(problems or {})
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,7 +111,7 @@ def submit_answers(
         raise QuestionnaireRejected(409, f"the trial is not finished yet (status {trial.status})")
     problems = answer_problems(items, dict(answers))
     if problems:
-        raise QuestionnaireRejected(422, {"message": "invalid questionnaire answers", "problems": problems})
+        raise QuestionnaireRejected(422, "invalid questionnaire answers", problems)
     # Validated above: every value left is an int (scale) or a str (text); None means skipped.
     clean: dict[str, int | float | str] = {k: v for k, v in answers.items() if isinstance(v, int | float | str)}
     existing = answer_store.answers_for_trial(session, trial_id=trial.id)
