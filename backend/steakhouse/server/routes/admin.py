@@ -69,7 +69,7 @@ def read_study(slug: str, session: SessionDep) -> StudyDetail:
 @router.put(
     "/studies/{slug}",
     response_model=StudyPutResult,
-    responses={201: {"description": "a new study was created"}, **error_responses(413, 422)},
+    responses={201: {"description": "a new study was created"}, **error_responses(400, 413, 422)},
 )
 def put_study(slug: str, body: StudyPut, session: SessionDep, state: StateDep, response: Response) -> StudyPutResult:
     """Load or replace a study config. A changed config becomes a new version for new
@@ -106,7 +106,9 @@ def read_participant(participant_id: str, session: SessionDep) -> ParticipantAdm
 
 
 @router.post(
-    "/participants/{participant_id}/exclude", response_model=ParticipantAdmin, responses=error_responses(404, 413, 422)
+    "/participants/{participant_id}/exclude",
+    response_model=ParticipantAdmin,
+    responses=error_responses(400, 404, 413, 422),
 )
 def exclude_participant(participant_id: str, body: ExclusionCreate, session: SessionDep) -> ParticipantAdmin:
     """Flag a participant as excluded, with the reason; their data stays, their slot frees."""

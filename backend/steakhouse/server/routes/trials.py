@@ -63,7 +63,7 @@ def read_trial(
     status_code=status.HTTP_201_CREATED,
     responses={
         200: {"description": "the same answers were already stored"},
-        **error_responses(401, 404, 409, 413, 422),
+        **error_responses(400, 401, 404, 409, 413, 422),
     },
 )
 def submit_questionnaire(

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic.json_schema import SkipJsonSchema
 
 
 class StudySummary(BaseModel):
@@ -38,10 +39,13 @@ class StudyDetail(StudySummary):
 class StudyPut(BaseModel):
     """A config to load or replace: TOML text (as in studies/), or the same as a JSON object."""
 
-    model_config = ConfigDict(extra="forbid")
+    # The schema says "exactly one of": `oneOf` the two `required`, neither nullable.
+    model_config = ConfigDict(
+        extra="forbid", json_schema_extra={"oneOf": [{"required": ["toml"]}, {"required": ["config"]}]}
+    )
 
-    toml: str | None = Field(default=None, max_length=1_000_000)
-    config: dict[str, Any] | None = None
+    toml: Annotated[str, Field(max_length=1_000_000)] | SkipJsonSchema[None] = None
+    config: dict[str, Any] | SkipJsonSchema[None] = None
 
     @model_validator(mode="after")
     def _one_of(self) -> StudyPut:

@@ -1,6 +1,6 @@
 """Error bodies, as every route documents them in OpenAPI.
 
-Every error answers `{"detail": ...}`: a sentence for 401/403/404/409/413/429, and for 422 a
+Every error answers `{"detail": ...}`: a sentence for 400/401/403/404/409/413/429, and for 422 a
 list of problems `{loc, msg, type}` (where, what, a stable code). A 422 never carries the
 input back: not the offending value, not pydantic's `input`/`ctx`.
 """
@@ -27,6 +27,7 @@ class ValidationErrorPublic(BaseModel):
 
 
 _DESCRIPTIONS: dict[int, str] = {
+    400: "the body is not JSON text at all (e.g. not UTF-8); malformed JSON is a 422",
     401: "missing or invalid bearer token",
     403: "the token belongs to someone else",
     404: "no such resource (or not this participant's)",
