@@ -4,7 +4,8 @@ limit). The server answers each with an `error` (or closes that one socket for a
 violation), never fails, the trials keep running, and valid messages work afterwards.
 
 Seeded, so a failure replays; paced just under the per-socket input rate, so the messages reach
-the parser rather than the rate limiter.
+the parser rather than the rate limiter. At 5 Hz: the greedy robot alone would finish the
+kitchen's orders (and so end the trial) in a minute at 20 Hz.
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ preset = "none"
 [completion]
 code = "FUZZ-OK"
 """
+TICK_HZ = 5.0
 SOCKETS = 6
-MESSAGES_PER_SOCKET = 400  # 2400 in all, plus the socket-closing ones
+MESSAGES_PER_SOCKET = 500  # 3000 in all, plus the socket-closing ones
 PACE_S = 1 / 25  # the server lets a socket send 30 a second
 WS_MAX_SIZE = 64 * 1024  # cli/serve.py: larger frames close the socket (1009)
 # Every refusal the server may answer with; anything else (an internal error) fails the test.
@@ -68,7 +70,7 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
     studies = root / "studies"
     studies.mkdir()
     (studies / "fuzz.toml").write_text(STUDY, encoding="utf-8")
-    with fresh_database("sqlite", Path(root)) as url, live_server(url, studies_dir=studies, tick_hz=20.0) as live:
+    with fresh_database("sqlite", Path(root)) as url, live_server(url, studies_dir=studies, tick_hz=TICK_HZ) as live:
         yield live
 
 
@@ -173,7 +175,7 @@ async def _fuzz_socket(live: LiveServer, seed: int) -> tuple[Counter[str], list[
         assert message["type"] != "error", message
         if message["type"] == "frame" and message["human"]["subtask"] is not None:
             break
-        assert message["type"] != "frame" or message["tick"] < tick + 40, "the valid pick was not applied"
+        assert message["type"] != "frame" or message["tick"] < tick + 10, "the valid pick was not applied"
     assert (await asyncio.to_thread(admin_trial, live, trial))["status"] == "running"
     await ws.close()
     assert frames and frames[-1]["tick"] > frames[0]["tick"]  # it ticked all along
