@@ -26,6 +26,7 @@ import difflib
 import hashlib
 import json
 import tomllib
+from collections import Counter
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
@@ -107,8 +108,8 @@ class Questionnaire(_Strict):
 
     @model_validator(mode="after")
     def _ids_unique(self) -> Questionnaire:
-        ids = [item.id for item in self.all_items]
-        dupes = sorted({i for i in ids if ids.count(i) > 1})
+        # Counted once (a list.count per item was quadratic: 10 s for a 15,000-item upload).
+        dupes = sorted(i for i, n in Counter(item.id for item in self.all_items).items() if n > 1)
         if dupes:
             raise ValueError(f"item ids must be unique (also against the preset): {', '.join(dupes)}")
         return self
