@@ -60,7 +60,13 @@ def local_server(*, tick_hz: float, studies_dir: Path | None = None) -> Iterator
 
     with tempfile.TemporaryDirectory(prefix="steakhouse-pilot-") as tmp:
         token = secrets.token_urlsafe(24)
-        options: dict[str, Any] = {"data_dir": Path(tmp), "tick_hz": tick_hz, "admin_token": token}
+        # Its only clients are the pilot's own bots, all from 127.0.0.1: no entry rate limit.
+        options: dict[str, Any] = {
+            "data_dir": Path(tmp),
+            "tick_hz": tick_hz,
+            "admin_token": token,
+            "entry_rate_per_s": 0,
+        }
         if studies_dir is not None:
             options["studies_dir"] = studies_dir
         settings = Settings(**options)

@@ -31,7 +31,7 @@ router = APIRouter(tags=["participants"])
     "/api/studies/{slug}/participants",
     response_model=EntryPublic,
     status_code=status.HTTP_201_CREATED,
-    responses=error_responses(400, 404, 413, 422, 429),
+    responses=error_responses(400, 404, 409, 413, 422, 429),
     dependencies=[Depends(limit_entries)],
 )
 def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateDep) -> EntryPublic:

@@ -18,10 +18,13 @@ from pydantic import BaseModel, Field
 
 from steakhouse.server.deps import SessionDep, require_admin
 from steakhouse.server.routes.exports import NO_STORE
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.services.pilots import MAX_N, Pilot, PilotBusy, PilotRunner
 from steakhouse.store import studies as study_store
 
-router = APIRouter(prefix="/api/admin", tags=["pilots"], dependencies=[Depends(require_admin)])
+router = APIRouter(
+    prefix="/api/admin", tags=["pilots"], dependencies=[Depends(require_admin)], responses=error_responses(401)
+)
 
 
 class PilotCreate(BaseModel):
@@ -54,7 +57,12 @@ def _pilot(runner: PilotRunner, pilot_id: str) -> Pilot:
     return pilot
 
 
-@router.post("/studies/{slug}/pilots", response_model=PilotPublic, status_code=status.HTTP_202_ACCEPTED)
+@router.post(
+    "/studies/{slug}/pilots",
+    response_model=PilotPublic,
+    status_code=status.HTTP_202_ACCEPTED,
+    responses=error_responses(400, 404, 409, 413, 422),
+)
 def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner: RunnerDep) -> PilotPublic:
     if study_store.get_study(session, slug=slug) is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}")
@@ -65,12 +73,12 @@ def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner: Runne
     return PilotPublic(**pilot.public())
 
 
-@router.get("/pilots/{pilot_id}", response_model=PilotPublic)
+@router.get("/pilots/{pilot_id}", response_model=PilotPublic, responses=error_responses(404, 422))
 def read_pilot(pilot_id: str, runner: RunnerDep) -> PilotPublic:
     return PilotPublic(**_pilot(runner, pilot_id).public())
 
 
-@router.get("/pilots/{pilot_id}/report.html", response_class=Response)
+@router.get("/pilots/{pilot_id}/report.html", response_class=Response, responses=error_responses(404, 409, 422))
 def read_pilot_report(pilot_id: str, runner: RunnerDep) -> Response:
     pilot = _pilot(runner, pilot_id)
     if pilot.status != "done":

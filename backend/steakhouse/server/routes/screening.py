@@ -14,10 +14,12 @@ import asyncio
 import contextlib
 import json
 
-from fastapi import APIRouter, Header, HTTPException, WebSocket, WebSocketDisconnect, status
+from fastapi import APIRouter, Depends, Header, HTTPException, WebSocket, WebSocketDisconnect, status
 
-from steakhouse.server.deps import SessionDep, StateDep
+from steakhouse.server.deps import SessionDep, StateDep, limit_entries
+from steakhouse.server.errors import problem, unprocessable
 from steakhouse.server.routes.participants import entry_public
+from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.schemas.participant import CheckCreate, CheckFailurePublic, CheckResultPublic
 from steakhouse.server.services.enrollment import MissingIdentity, StudyNotFound
 from steakhouse.server.services.screening import run_check
@@ -29,7 +31,13 @@ IDLE_S = 10.0
 MAX_MESSAGE_CHARS = 200
 
 
-@router.post("/api/studies/{slug}/checks", response_model=CheckResultPublic)
+# A passed check enrols the participant: the same rate limit as the entry route.
+@router.post(
+    "/api/studies/{slug}/checks",
+    response_model=CheckResultPublic,
+    responses=error_responses(400, 404, 413, 422, 429),
+    dependencies=[Depends(limit_entries)],
+)
 def post_check(
     slug: str,
     body: CheckCreate,
@@ -43,8 +51,8 @@ def post_check(
         result = run_check(session, slug=slug, body=body, user_agent=user_agent, planner_names=state.planner_names)
     except StudyNotFound:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}") from None
-    except MissingIdentity as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, detail=str(exc)) from None
+    except MissingIdentity as exc:  # the schema requires one already; enrolment checks again
+        raise unprocessable([problem(["body", "external_ids"], str(exc), "missing_identity")]) from None
     return CheckResultPublic(
         passed=result.passed,
         reasons=[CheckFailurePublic(code=f.code, message=f.message, fix=f.fix) for f in result.failures],

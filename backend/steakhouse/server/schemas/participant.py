@@ -132,7 +132,7 @@ class CheckCreate(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    external_ids: dict[ExternalKey, ExternalValue] = Field(max_length=16)
+    external_ids: ExternalIds
     window_width: int = Field(ge=0, le=100_000)
     window_height: int = Field(ge=0, le=100_000)
     # Round trips of the check socket's pings, in ms; empty when it could not connect.
