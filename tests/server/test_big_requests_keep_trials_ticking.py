@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import asyncio
 import json
+import multiprocessing
 import socket
-import threading
 import time
 from collections.abc import Iterator
+from multiprocessing.queues import Queue
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -20,24 +21,8 @@ import pytest
 from tests.server.wsclient import enter_and_consent, open_socket, recv_type, trial_ws
 from tests.utils.db import fresh_database
 from tests.utils.server import LiveServer, live_server
+from tests.utils.studies import one_trial_study, studies_dir
 
-STUDY = """
-slug = "stall"
-title = "stall test"
-horizon = 100000
-consent = "Test consent."
-instructions = "Test instructions."
-
-[factors]
-planner = ["greedy"]
-layout = ["island_1"]
-
-[questionnaire]
-preset = "none"
-
-[completion]
-code = "STALL-OK"
-"""
 TICK_HZ = 20.0
 MAX_GAP_S = 0.25
 TEN_MB = 10 * 1024 * 1024
@@ -45,9 +30,7 @@ TEN_MB = 10 * 1024 * 1024
 
 @pytest.fixture
 def server(tmp_path: Path) -> Iterator[LiveServer]:
-    studies = tmp_path / "studies"
-    studies.mkdir()
-    (studies / "stall.toml").write_text(STUDY, encoding="utf-8")
+    studies = studies_dir(tmp_path, stall=one_trial_study("stall"))
     with fresh_database("sqlite", tmp_path) as url, live_server(url, studies_dir=studies, tick_hz=TICK_HZ) as live:
         yield live
 
@@ -67,9 +50,12 @@ def _big_upload_config() -> bytes:
     return body
 
 
-def _attack(live: LiveServer, log: list[str]) -> None:
-    """The big requests, one after another (each logs how it was answered)."""
-    with live.client(timeout=60.0) as http:
+def _attack(base_url: str, admin_token: str, results: Queue) -> None:
+    """The big requests, one after another, in a process of their own (so that building and
+    sending 10 MB cannot delay the frame reader here); puts how each was answered."""
+    log: list[str] = []
+    admin_headers = {"Authorization": f"Bearer {admin_token}"}
+    with httpx.Client(base_url=base_url, timeout=60.0) as http:
         declared = http.post(
             "/api/studies/stall/participants",
             content=b"{" + b" " * TEN_MB + b"}",
@@ -87,36 +73,40 @@ def _attack(live: LiveServer, log: list[str]) -> None:
             upload = http.put(
                 "/api/admin/studies/huge",
                 content=_big_upload_config(),
-                headers={**live.admin_headers, "Content-Type": "application/json"},
+                headers={**admin_headers, "Content-Type": "application/json"},
             )
             log.append(f"1 MiB upload: {upload.status_code}")
-    address = urlsplit(live.base_url)
+    address = urlsplit(base_url)
     with socket.create_connection((address.hostname, address.port), timeout=10) as sock:
         sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + b"x" * 200_000 + b"\r\n\r\n")
         log.append(f"200 KB headers: {sock.recv(64)[:12]!r}")
+    results.put(log)
 
 
 def test_big_requests_do_not_stall_a_running_trial(server: LiveServer) -> None:
     entry = enter_and_consent(server, "stall", "stall-1")
     trial = entry["trials"][0]["trial_id"]
-    log: list[str] = []
+    spawn = multiprocessing.get_context("spawn")
+    results: Queue = spawn.Queue()
 
     async def watch() -> tuple[float, int]:
         ws = await open_socket(trial_ws(server, trial, entry["token"]))
         for _ in range(10):  # settle: the trial is loaded and ticking
             await recv_type(ws, "frame")
-        attacker = threading.Thread(target=_attack, args=(server, log))
-        last, gap, frames = time.monotonic(), 0.0, 0
+        attacker = spawn.Process(target=_attack, args=(server.base_url, server.admin_token, results))
         attacker.start()
+        last, gap, frames = time.monotonic(), 0.0, 0
         end = time.monotonic() + 3.0
         while attacker.is_alive() or time.monotonic() < end:
             await recv_type(ws, "frame")
             now = time.monotonic()
             gap, last, frames = max(gap, now - last), now, frames + 1
         await ws.close()
+        attacker.join()
         return gap, frames
 
     gap, frames = asyncio.run(watch())
+    log = results.get(timeout=10)
     assert log == [
         "declared 10 MB: 413",
         log[1] if log[1].startswith("chunked 10 MB: connection closed") else "chunked 10 MB: 413",

@@ -26,25 +26,8 @@ from websockets.exceptions import ConnectionClosed
 from tests.server.wsclient import admin_trial, enter_and_consent, open_socket, recv, recv_type, trial_ws
 from tests.utils.db import fresh_database
 from tests.utils.server import LiveServer, live_server
+from tests.utils.studies import one_trial_study, studies_dir
 
-STUDY = """
-slug = "fuzz"
-title = "websocket fuzz"
-horizon = 100000
-disconnect_grace_s = 30
-consent = "Test consent."
-instructions = "Test instructions."
-
-[factors]
-planner = ["greedy"]
-layout = ["island_1"]
-
-[questionnaire]
-preset = "none"
-
-[completion]
-code = "FUZZ-OK"
-"""
 TICK_HZ = 5.0
 SOCKETS = 6
 MESSAGES_PER_SOCKET = 500  # 3000 in all, plus the socket-closing ones
@@ -67,9 +50,7 @@ JSON_VALUES: list[Any] = [None, True, False, 0, -1, 2**70, 1.5, 1e308, "", "x" *
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
     root = tmp_path_factory.mktemp("fuzz")
-    studies = root / "studies"
-    studies.mkdir()
-    (studies / "fuzz.toml").write_text(STUDY, encoding="utf-8")
+    studies = studies_dir(root, fuzz=one_trial_study("fuzz", extra="disconnect_grace_s = 30"))
     with fresh_database("sqlite", Path(root)) as url, live_server(url, studies_dir=studies, tick_hz=TICK_HZ) as live:
         yield live
 
