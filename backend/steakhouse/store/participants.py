@@ -56,23 +56,22 @@ def add_token(session: Session, *, participant_id: str, token_hash: str) -> None
     session.flush()
 
 
-def prune_tokens(session: Session, *, participant_id: str, newest_hash: str, keep: int) -> int:
+def prune_tokens(session: Session, *, participant_id: str, newest_hash: str, keep: int) -> None:
     """Deletes all but `keep` of the participant's tokens: `newest_hash` (the one just handed
-    out, kept whatever the clock says) and the most recent others. Returns how many went."""
+    out, kept whatever the clock says) and the most recent others."""
     others = (
         select(ParticipantToken.token_hash)
         .where(ParticipantToken.participant_id == participant_id, ParticipantToken.token_hash != newest_hash)
         .order_by(ParticipantToken.created_at.desc(), ParticipantToken.token_hash)
         .limit(max(0, keep - 1))
     )
-    result = session.execute(
+    session.execute(
         delete(ParticipantToken).where(
             ParticipantToken.participant_id == participant_id,
             ParticipantToken.token_hash != newest_hash,
             ParticipantToken.token_hash.not_in(others.scalar_subquery()),
         )
     )
-    return result.rowcount or 0
 
 
 def create_participant(
