@@ -11,10 +11,11 @@ the two side by side. 409 while another pilot runs.
 
 from __future__ import annotations
 
+import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, HTTPException, Request, Response, status
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from steakhouse.server.deps import SessionDep, require_admin
 from steakhouse.server.routes.exports import NO_STORE
@@ -28,6 +29,9 @@ router = APIRouter(
 
 
 class PilotCreate(BaseModel):
+    # Strict: JSON integers only (lax mode took "5" and 5.0, which the schema refuses).
+    model_config = ConfigDict(extra="forbid", strict=True)
+
     n: int = Field(ge=2, le=MAX_N, description="model participants")
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 
@@ -63,8 +67,10 @@ def _pilot(runner: PilotRunner, pilot_id: str) -> Pilot:
     status_code=status.HTTP_202_ACCEPTED,
     responses=error_responses(400, 404, 409, 413, 422),
 )
-def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner: RunnerDep) -> PilotPublic:
-    if study_store.get_study(session, slug=slug) is None:
+async def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner: RunnerDep) -> PilotPublic:
+    # async: the runner starts the pilot as a task on the event loop (a worker thread has no
+    # loop: as a plain def this route answered 500); the database lookup goes to a thread.
+    if await asyncio.to_thread(study_store.get_study, session, slug=slug) is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}")
     try:
         pilot = runner.start(slug, n=body.n, seed=body.seed)
