@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from steakhouse.server.deps import SessionDep, require_admin
 from steakhouse.server.routes.exports import NO_STORE
 from steakhouse.server.schemas.errors import error_responses
+from steakhouse.server.schemas.types import JsonInt
 from steakhouse.server.services.pilots import MAX_N, Pilot, PilotBusy, PilotRunner
 from steakhouse.store import studies as study_store
 
@@ -29,11 +30,10 @@ router = APIRouter(
 
 
 class PilotCreate(BaseModel):
-    # Strict: JSON integers only (lax mode took "5" and 5.0, which the schema refuses).
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid")
 
-    n: int = Field(ge=2, le=MAX_N, description="model participants")
-    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    n: JsonInt = Field(ge=2, le=MAX_N, description="model participants")
+    seed: JsonInt = Field(default=0, ge=0, le=2**31 - 1)
 
 
 class PilotPublic(BaseModel):

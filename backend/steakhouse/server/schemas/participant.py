@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
+from steakhouse.server.schemas.types import JsonInt
 from steakhouse.server.services.enrollment import IDENTITY_KEYS
 
 ExternalKey = Annotated[str, StringConstraints(pattern=r"^[A-Za-z][A-Za-z0-9_]{0,63}$")]
@@ -133,8 +134,8 @@ class CheckCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     external_ids: ExternalIds
-    window_width: int = Field(ge=0, le=100_000)
-    window_height: int = Field(ge=0, le=100_000)
+    window_width: JsonInt = Field(ge=0, le=100_000)
+    window_height: JsonInt = Field(ge=0, le=100_000)
     # Round trips of the check socket's pings, in ms; empty when it could not connect.
     rtt_ms: list[Annotated[float, Field(ge=0, le=600_000)]] = Field(max_length=20)
     webgl: bool | None = None
