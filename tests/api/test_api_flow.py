@@ -157,7 +157,8 @@ def test_entry_needs_an_identifying_recruitment_id(live: LiveServer) -> None:
 
 def test_pages_and_health(live: LiveServer) -> None:
     with live.client() as http:
-        assert http.get("/healthz").json() == {"status": "ok"}
+        health = http.get("/healthz").json()  # also names the instance and its live trials
+        assert health["status"] == "ok" and health["live_trials"] == 0
         assert http.get("/docs").status_code == 200
         assert http.get("/study/nope").status_code == 404
         page = http.get("/study/paper_2x2")
