@@ -69,14 +69,14 @@ def test_same_seed_same_episode(name: str, layout_name: str) -> None:
     warm = make_policy(name, k, SMALL)
     run_episode(k, warm, seed=11, horizon=60)  # a warm abstract-value cache must not matter
     runs.append(run_episode(k, warm, seed=3, horizon=60, record=True))
-    actions = [[(t["human"], t["robot"]) for t in r.trajectory or []] for r in runs]
+    actions = [[(t["human_action"], t["robot_action"]) for t in r.trajectory or []] for r in runs]
     assert len(actions[0]) == 60
     assert actions[0] == actions[1] == actions[2]
     assert runs[0].digest == runs[1].digest == runs[2].digest
     # ... and the per-decision diagnostics replay too (belief, Q values); cache counters differ
     # with a warm cache by design.
     keep = ("belief", "believed", "q", "rounds", "robot_plan", "model_kb_gap")
-    infos = [[{key: t["info"][key] for key in keep} for t in r.trajectory or []] for r in runs]
+    infos = [[{key: t["robot_info"][key] for key in keep} for t in r.trajectory or []] for r in runs]
     assert infos[0] == infos[1] == infos[2]
 
 
