@@ -181,6 +181,11 @@ def test_budget_ms_from_config_uses_the_callers_clock() -> None:
     state = busy_state()
     decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), Budget(clock=StepClock(1.0)))
     assert decision.info["rounds"] == 2 and decision.info["budget_hit"] is True
+    # The caller's time left cuts the configured budget, never extends it.
+    decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), Budget(1.5, StepClock(1.0)))
+    assert decision.info["rounds"] == 1
+    decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), Budget(100.0, StepClock(1.0)))
+    assert decision.info["rounds"] == 2
     # Without a clock the configured budget cannot be measured and every round runs.
     decision = p.decide(state, p.initial_memory(state), (), make_rng(0, "robot", 5), None)
     assert decision.info["rounds"] == 8 and decision.info["budget_hit"] is False

@@ -142,9 +142,7 @@ class HierarchicalPlanner:
         memory = self.observe(memory, state, events)
         belief = np.asarray(memory.belief)
         believed = self._believed(belief)
-        seconds = budget.seconds if budget and budget.seconds is not None else (
-            cfg.budget_ms / 1000 if cfg.budget_ms else None
-        )
+        seconds = self._seconds(budget)
         over = Budget(seconds, budget.clock if budget else None).deadline()
         n_rounds = min(cfg.n_rollouts, budget.max_rollouts) if budget and budget.max_rollouts else cfg.n_rollouts
         hits0, evals0 = self.valuer.hits, self.valuer.evals
@@ -215,6 +213,15 @@ class HierarchicalPlanner:
         draws = rng.integers(len(ACTIONS), size=n)
         random_step = rng.random(n) < self.cfg.explore
         return [ACTIONS[i] if rand else None for i, rand in zip(draws, random_step, strict=True)]
+
+    def _seconds(self, budget: Budget | None) -> float | None:
+        """The one place the decision's time budget is decided: the configured `budget_ms` (a
+        study's planner parameter), cut to the caller's `Budget.seconds` when the caller gives
+        one (the time left before its deadline); None for no limit."""
+        limits = [self.cfg.budget_ms / 1000] if self.cfg.budget_ms else []
+        if budget is not None and budget.seconds is not None:
+            limits.append(budget.seconds)
+        return min(limits) if limits else None
 
     def _next_choice(self, end: RolloutEnd) -> tuple[str, ...] | None:
         """The modelled human's next free choice (its tied options) on the KB it has at the
