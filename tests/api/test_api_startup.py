@@ -7,12 +7,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+from steakhouse.agents.registry import planner_names
 from steakhouse.server.services.catalog import store_config
 from steakhouse.server.services.enrollment import enroll
 from steakhouse.server.services.trial_params import trial_runtime
 from steakhouse.store.db import Database
 from steakhouse.store.migrate import upgrade
 from steakhouse.study.check import load_checked
+from steakhouse.study.errors import StudyError
 
 from tests.utils.server import REPO
 
@@ -46,32 +49,27 @@ def test_serve_refuses_an_invalid_study_and_names_the_problem(tmp_path: Path) ->
     assert "Traceback" not in result.stderr
 
 
-def test_missing_contract_planner_is_mapped_to_greedy_and_recorded(tmp_path: Path) -> None:
+def test_a_trial_runs_the_planner_it_was_assigned_with_its_parameters(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'db.sqlite'}"
     upgrade(url)
-    engine_without = ("greedy",)  # as before the planner issue landed
     layouts = {p.stem for p in (REPO / "layouts").glob("*.toml")}
-    checked = load_checked(REPO / "studies" / "paper_2x2.toml", layout_names=layouts, planner_names=engine_without)
-    assert len(checked.warnings) == 2
+    paper = REPO / "studies" / "paper_2x2.toml"
+    with pytest.raises(StudyError, match="unknown planner 'fov_aware'"):  # no substitute, ever
+        load_checked(paper, layout_names=layouts, planner_names=("greedy",))
+    checked = load_checked(paper, layout_names=layouts, planner_names=planner_names())
     db = Database(url)
     try:
         with db.session() as session:
             store_config(session, checked=checked, origin="test", source_text=None)
             session.commit()
-            entry = enroll(
-                session,
-                slug="paper_2x2",
-                external_ids={"participant": "m"},
-                planner_names=engine_without,
-            )
+            entry = enroll(session, slug="paper_2x2", external_ids={"participant": "m"}, planner_names=planner_names())
             trials = entry.participant.trials
             main = [t for t in trials if not t.practice]
             assert {t.planner for t in main} == {"fov_aware", "baseline"}
-            assert {t.planner_effective for t in main} == {"greedy"}
-            assert main[0].planner_params  # the study's parameters stay on record
             runtime = trial_runtime(session, trial_id=main[0].id)
             assert runtime is not None
-            assert runtime.planner_effective == "greedy" and runtime.planner_params == {}
+            assert runtime.planner == main[0].planner
+            assert runtime.planner_params == checked.config.planner_params(main[0].planner) != {}
             assert (runtime.fov_degrees, runtime.kb_delay, runtime.horizon) == (120, 3, 400)
             practice = trial_runtime(session, trial_id=trials[0].id)
             assert practice is not None and practice.horizon == 200

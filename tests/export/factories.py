@@ -166,7 +166,6 @@ def seed_study(
                         position=position,
                         practice=practice,
                         planner=planner,
-                        planner_effective=planner,
                         planner_params={},
                         layout=layout,
                         seed=rng.randrange(2**62),

@@ -23,7 +23,7 @@ from .factories import HOSTILE, SLUG, UNICODE_TEXT, SeededStudy, add_events, see
 TRIALS_FIXED_HEADER = [
     "study", "participant_id", "external_key", "ext_PROLIFIC_PID", "ext_SESSION_ID",
     "ext_STUDY_ID", "order_index", "participant_status", "participant_excluded", "trial_id",
-    "position", "practice", "planner", "planner_effective", "layout", "seed", "status",
+    "position", "practice", "planner", "layout", "seed", "status",
     "started_at", "ended_at", "duration_s", "completed", "end_reason", "timesteps", "delivered",
     "orders_left", "interruptions", "interruption_rate", "redundant_actions", "actions",
     "human_actions", "robot_actions", "subtask_picks", "subtask_changes", "kb_gap_mean",

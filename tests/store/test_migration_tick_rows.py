@@ -59,6 +59,8 @@ def _store_old_trial(url: str, rows: list[dict[str, Any]]) -> None:
                 table = meta.tables[name]
                 values = {c.name: _filler(c) for c in table.columns if not c.nullable and c.name != "id"}
                 conn.execute(table.insert().values(id=key, **values))
+            if not rows:
+                return
             conn.execute(
                 meta.tables["events"].insert(),
                 [
@@ -105,3 +107,28 @@ def test_old_rows_upgrade_replay_bit_for_bit_and_downgrade_exactly(empty_db_url:
 
     downgrade(empty_db_url, revision=BEFORE)
     assert _payloads(empty_db_url) == old
+
+
+def test_dropping_planner_effective_keeps_a_substitute_in_the_metrics(empty_db_url: str) -> None:
+    """Migration 0006: a trial that ran a substitute planner keeps that fact, and back."""
+    upgrade(empty_db_url, revision="0005_tick_rows")
+    _store_old_trial(empty_db_url, [])
+    engine = make_engine(empty_db_url)
+    try:
+        with engine.begin() as conn:
+            conn.execute(sa.text(
+                "UPDATE trials SET planner = 'fov_aware', planner_effective = 'greedy', metrics = :m"
+            ), {"m": json.dumps({"timesteps": 3})})
+        upgrade(empty_db_url)
+        with engine.connect() as conn:
+            trials = sa.Table("trials", sa.MetaData(), autoload_with=conn)
+            assert "planner_effective" not in trials.c
+            kept = conn.execute(sa.select(trials.c.metrics)).scalar_one()
+            assert kept == {"timesteps": 3, "planner_effective": "greedy"}
+        downgrade(empty_db_url, revision="0005_tick_rows")
+        with engine.connect() as conn:
+            trials = sa.Table("trials", sa.MetaData(), autoload_with=conn)
+            row = conn.execute(sa.select(trials.c.planner_effective, trials.c.metrics)).one()
+            assert row.planner_effective == "greedy" and row.metrics == {"timesteps": 3}
+    finally:
+        engine.dispose()

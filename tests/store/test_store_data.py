@@ -38,7 +38,6 @@ def make_participant(db: Database, *, suffix: str = "a", order: str = "o0") -> s
             position=0,
             practice=False,
             planner="fov_aware",
-            planner_effective="fov_aware",
             planner_params={"n": 1},
             layout="island_1",
             seed=2**63 - 1,

@@ -123,12 +123,14 @@ def test_unknown_layout_and_planner_fail_the_engine_check() -> None:
     assert "s.toml: factors.planner[0]: unknown planner 'fov_awre'" in text
 
 
-def test_contract_planner_missing_from_engine_maps_to_greedy_with_warning() -> None:
+def test_a_planner_the_engine_lacks_is_an_error_never_a_substitute() -> None:
     config = parse_study_text(MINIMAL.replace('["greedy"]', '["fov_aware", "baseline"]'))
-    checked = check_study(config, source="s.toml", layout_names=LAYOUTS, planner_names=["greedy"])
-    assert checked.planners["fov_aware"].effective == "greedy"
-    assert len(checked.warnings) == 2
-    assert "'fov_aware' is not in this engine yet" in checked.warnings[0]
+    with pytest.raises(StudyError) as info:
+        check_study(config, source="s.toml", layout_names=LAYOUTS, planner_names=["greedy"])
+    assert info.value.problems == [
+        "s.toml: factors.planner[0]: unknown planner 'fov_aware' (the engine has: greedy)",
+        "s.toml: factors.planner[1]: unknown planner 'baseline' (the engine has: greedy)",
+    ]
 
 
 def test_config_hash_ignores_formatting_but_not_content() -> None:

@@ -50,16 +50,13 @@ def design_of(config: StudyConfig, noise: float) -> PowerDesign:
     """The study's measured conditions with their trial parameters, as the server would run them."""
     from steakhouse.bots.power import Condition, PowerDesign, trial_ticks
     from steakhouse.domain.layout import resolve_layout
-    from steakhouse.study.planners import engine_planner_names, resolve_planner
 
-    names = engine_planner_names()
     conditions = []
     for cond in config.conditions:
         layout = resolve_layout(cond.layout)
-        resolved = resolve_planner(cond.planner, names)
-        params = config.planner_params(cond.planner) if not resolved.substituted else {}
+        params = config.planner_params(cond.planner)
         ticks = trial_ticks(config.horizon or layout.horizon, config.time_limit_s, config.tick_hz)
-        conditions.append(Condition(resolved.effective, layout, tuple(sorted(params.items())), ticks))
+        conditions.append(Condition(cond.planner, layout, tuple(sorted(params.items())), ticks))
     return PowerDesign(config.slug, tuple(conditions), config.fov_degrees, config.kb_delay, noise)
 
 

@@ -30,13 +30,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_check(args: argparse.Namespace) -> int:
+    from steakhouse.agents.registry import planner_names
     from steakhouse.domain.layout import available_layouts
     from steakhouse.study.check import load_checked
     from steakhouse.study.counterbalance import condition_orders
-    from steakhouse.study.planners import engine_planner_names
 
     layouts = available_layouts(args.layouts_dir)
-    planners = engine_planner_names()
+    planners = planner_names()
     ok = True
     for path in args.files:
         try:

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from steakhouse.agents.registry import planner_names
 from steakhouse.domain.layout import available_layouts
 from steakhouse.study.check import load_study_dir
 from steakhouse.study.config import StudyConfig
 from steakhouse.study.errors import StudyError
-from steakhouse.study.planners import engine_planner_names
 
 
 def find_study(slug: str, studies_dir: Path | None = None) -> StudyConfig:
@@ -21,7 +21,7 @@ def find_study(slug: str, studies_dir: Path | None = None) -> StudyConfig:
     if not directory.is_dir():
         raise StudyError([f"{directory}: no such study folder"])
     layout_names = available_layouts(settings.layouts_dir)
-    studies = load_study_dir(directory, layout_names=layout_names, planner_names=engine_planner_names())
+    studies = load_study_dir(directory, layout_names=layout_names, planner_names=planner_names())
     for checked in studies:
         if checked.config.slug == slug:
             return checked.config

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+from steakhouse.agents.registry import planner_names
 from steakhouse.domain.layout import available_layouts
 from steakhouse.server.services.auth import ensure_admin_token
 from steakhouse.server.services.catalog import sync_study_files
@@ -16,7 +17,6 @@ from steakhouse.server.settings import Settings
 from steakhouse.store.db import Database
 from steakhouse.store.migrate import upgrade
 from steakhouse.study.check import load_study_dir
-from steakhouse.study.planners import engine_planner_names
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +35,7 @@ def prepare(settings: Settings) -> AppState:
     url = settings.resolved_database_url
     upgrade(url, migrations_dir=settings.migrations_dir)
     layouts = frozenset(available_layouts(settings.layouts_dir))
-    planners = engine_planner_names()
+    planners = planner_names()
     studies = (
         load_study_dir(settings.studies_dir, layout_names=layouts, planner_names=planners)
         if settings.studies_dir.is_dir()

@@ -188,7 +188,6 @@ def _trial_key(trial: Trial, context: ExportContext) -> Row:
         "position": trial.position,
         "practice": trial.practice,
         "planner": trial.planner,
-        "planner_effective": trial.planner_effective,
         "layout": trial.layout,
         "view": trial.view,
     }

@@ -105,12 +105,6 @@ PRACTICE = Column(
     "true for the practice trial; `steakhouse analyze` leaves these rows out by default.",
 )
 PLANNER = Column("planner", "text", "Planner condition the trial was assigned (within factor).")
-PLANNER_EFFECTIVE = Column(
-    "planner_effective",
-    "text",
-    "Planner that actually ran; differs from `planner` only when this server's engine lacked "
-    "the assigned one and substituted `greedy` (logged at startup).",
-)
 LAYOUT = Column("layout", "text", "Kitchen layout of the trial (within factor).")
 VIEW = Column(
     "view",
@@ -343,7 +337,6 @@ def trial_columns(context: ExportContext) -> list[Column]:
         POSITION,
         PRACTICE,
         PLANNER,
-        PLANNER_EFFECTIVE,
         LAYOUT,
         Column("seed", "integer", "Seed of the trial's randomness (same seed + inputs = same trial)."),
         Column(
@@ -368,7 +361,6 @@ TRIAL_KEY_COLUMNS: tuple[Column, ...] = (
     POSITION,
     PRACTICE,
     PLANNER,
-    PLANNER_EFFECTIVE,
     LAYOUT,
 )
 

@@ -130,8 +130,6 @@ class Trial(Base):
     position: Mapped[int] = mapped_column(Integer)
     practice: Mapped[bool] = mapped_column(Boolean, default=False)
     planner: Mapped[str] = mapped_column(String(64))
-    # What actually ran: differs from `planner` when a contract planner was mapped to greedy.
-    planner_effective: Mapped[str] = mapped_column(String(64))
     planner_params: Mapped[dict[str, Any]] = mapped_column(JSONType, default=dict)
     layout: Mapped[str] = mapped_column(String(64))
     # How the participant sees this trial: top_down | first_person (a study factor, or fixed).

@@ -7,27 +7,24 @@ joins them, for `steakhouse study check` and for the server's startup.
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from steakhouse.agents.registry import check_params
 from steakhouse.study.config import StudyConfig, load_study
 from steakhouse.study.errors import StudyError
-from steakhouse.study.planners import PlannerResolution, resolve_planner
 
 
 @dataclass(frozen=True, slots=True)
 class CheckedStudy:
     config: StudyConfig
     source: str
-    planners: dict[str, PlannerResolution] = field(default_factory=dict)
     # Settings that validate but do nothing in this study (said at check and at startup).
     advice: tuple[str, ...] = ()
 
     @property
     def warnings(self) -> list[str]:
-        planner = [f"{self.source}: {res.warning}" for res in self.planners.values() if res.warning]
-        return planner + [f"{self.source}: {text}" for text in self.advice]
+        return [f"{self.source}: {text}" for text in self.advice]
 
 
 def check_study(
@@ -49,22 +46,21 @@ def check_study(
         if name not in layout_names:
             known = ", ".join(sorted(layout_names)) or "none"
             problems.append(f"{source}: {loc}: unknown layout {name!r} (layouts: {known})")
-    resolved: dict[str, PlannerResolution] = {}
+    known_planners: list[str] = []
     for loc, name in wanted_planners:
-        try:
-            resolved[name] = resolve_planner(name, available)
-        except ValueError as exc:
-            problems.append(f"{source}: {loc}: {exc}")
-    for name, res in resolved.items():
-        if res.effective != name:
-            continue  # a substituted planner runs without the study's parameters
+        if name in available:
+            known_planners.append(name)
+        else:
+            known = ", ".join(available) or "none"
+            problems.append(f"{source}: {loc}: unknown planner {name!r} (the engine has: {known})")
+    for name in dict.fromkeys(known_planners):
         try:
             check_params(name, config.planner_params(name))
         except (KeyError, ValueError) as exc:
             problems.append(f"{source}: planners.{name}: {_describe(exc)}")
     if problems:
         raise StudyError(problems)
-    return CheckedStudy(config=config, source=source, planners=resolved, advice=_advice(config))
+    return CheckedStudy(config=config, source=source, advice=_advice(config))
 
 
 def _advice(config: StudyConfig) -> tuple[str, ...]:

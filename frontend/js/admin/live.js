@@ -22,7 +22,7 @@ export async function showLive(app, trialId) {
       "section",
       { class: "card" },
       h("h1", {}, "Live: trial ", h("code", {}, trial.trial_id)),
-      h("p", {}, `${trial.planner}${trial.planner_effective !== trial.planner ? ` (runs ${trial.planner_effective})` : ""} · ${trial.layout} · seed ${trial.seed}`),
+      h("p", {}, `${trial.planner} · ${trial.layout} · seed ${trial.seed}`),
       status,
       h("div", { class: "viewer" }, h("div", {}, wrap, h("p", { class: "legend-inline" }, "Blue outline and tint: what the participant sees now; dimmed: outside their view.")), overlays.element),
       h("div", { class: "actions" }, h("a", { class: "button", href: `#/replay/${encodeURIComponent(trial.trial_id)}` }, "Replay from the start"), h("a", { class: "button", href: "javascript:history.back()" }, "Back")),

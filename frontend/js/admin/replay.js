@@ -80,7 +80,7 @@ export async function showReplay(app, trialId) {
       "section",
       { class: "card", testid: "replay" },
       h("h1", {}, "Replay: trial ", h("code", {}, trial.trial_id)),
-      h("p", {}, `${trial.planner}${trial.planner_effective !== trial.planner ? ` (ran ${trial.planner_effective})` : ""} · ${trial.layout} · seed ${trial.seed} · ${trial.status} · ${rows.length} ticks stored`),
+      h("p", {}, `${trial.planner} · ${trial.layout} · seed ${trial.seed} · ${trial.status} · ${rows.length} ticks stored`),
       rows.length ? null : h("p", { class: "message" }, "No events are stored for this trial yet."),
       h(
         "div",

@@ -167,7 +167,6 @@ class LiveTrial:
             trial_id=self.trial_id,
             status=self.status,
             planner=self.runtime.planner,
-            planner_effective=self.runtime.planner_effective,
             extra={
                 "lateness_ms": None if lateness_ms is None else round(lateness_ms, 3),
                 "deadline_misses": self.deadline_misses,

@@ -278,7 +278,7 @@ class TrialManager:
             layouts_dir=self.settings.layouts_dir,
             fov_degrees=runtime.fov_degrees,
             kb_delay=runtime.kb_delay,
-            planner=runtime.planner_effective,
+            planner=runtime.planner,
             params=runtime.planner_params,
         )
         kitchen = await asyncio.to_thread(build_kitchen, spec)

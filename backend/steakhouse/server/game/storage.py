@@ -35,7 +35,6 @@ from steakhouse.store import trials as trial_store
 from steakhouse.store.db import Database
 from steakhouse.store.leases import Lease
 from steakhouse.store.models import Participant, Trial
-from steakhouse.study.planners import resolve_planner
 
 log = logging.getLogger(__name__)
 
@@ -145,18 +144,16 @@ class TrialStorage:
                 if config.practice is not None:
                     cells.append((config.practice.planner, config.practice.layout))
                 for planner, layout in cells:
-                    try:
-                        resolution = resolve_planner(planner, self.planner_names)
-                    except ValueError:
-                        continue
+                    if planner not in self.planner_names:
+                        continue  # refused at startup; nothing to warm up
                     specs.add(
                         PolicySpec.of(
                             layout=layout,
                             layouts_dir=self.settings.layouts_dir,
                             fov_degrees=config.fov_degrees,
                             kb_delay=config.kb_delay,
-                            planner=resolution.effective,
-                            params={} if resolution.substituted else config.planner_params(planner),
+                            planner=planner,
+                            params=config.planner_params(planner),
                         )
                     )
         return tuple(sorted(specs, key=lambda s: (s.layout, s.planner, s.params_json)))

@@ -240,7 +240,7 @@ class TrialRunner:
         )
 
     def admin_frame(
-        self, *, trial_id: str, status: str, planner: str, planner_effective: str, extra: dict[str, Any]
+        self, *, trial_id: str, status: str, planner: str, extra: dict[str, Any]
     ) -> dict[str, Any]:
         k = self.kitchen
         return admin_frame(
@@ -250,7 +250,6 @@ class TrialRunner:
             trial_id=trial_id,
             status=status,
             planner=planner,
-            planner_effective=planner_effective,
             human_subtask=self.subtask,
             robot_subtask=self.robot_subtask,
             extra={

@@ -67,7 +67,6 @@ class TrialAdmin(BaseModel):
     position: int
     practice: bool
     planner: str
-    planner_effective: str
     planner_params: dict[str, Any]
     layout: str
     view: str

@@ -128,7 +128,6 @@ def trial_admin(trial: Trial, answers: dict[str, int | float | str]) -> TrialAdm
         position=trial.position,
         practice=trial.practice,
         planner=trial.planner,
-        planner_effective=trial.planner_effective,
         planner_params=dict(trial.planner_params),
         layout=trial.layout,
         view=trial.view,

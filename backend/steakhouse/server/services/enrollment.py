@@ -29,7 +29,6 @@ from steakhouse.store.participants import CheckRecord
 from steakhouse.store.types import utcnow
 from steakhouse.study.config import Condition, StudyConfig
 from steakhouse.study.counterbalance import choose_order, condition_orders, order_key
-from steakhouse.study.planners import resolve_planner
 
 # Which recruitment id identifies a person, in order of preference. Other ids (STUDY_ID,
 # SESSION_ID, ...) are kept with the participant but do not decide who they are: Prolific gives a
@@ -260,6 +259,9 @@ def _create_trials(
     # Blocked repetitions: a condition's trials come one after another, in the assigned order.
     for condition, view in measured:
         plan.extend([(False, condition.planner, condition.layout, view)] * config.trials_per_condition)
+    missing = sorted({planner for _, planner, _, _ in plan} - set(planners))
+    if missing:  # the study was checked at startup, so only a registry change can cause this
+        raise ValueError(f"study {config.slug!r} needs planners this engine lacks: {', '.join(missing)}")
     for position, (practice, planner, layout, view) in enumerate(plan):
         trial_store.create_trial(
             session,
@@ -268,7 +270,6 @@ def _create_trials(
             position=position,
             practice=practice,
             planner=planner,
-            planner_effective=resolve_planner(planner, planners).effective,
             planner_params=config.planner_params(planner),
             layout=layout,
             view=view,

@@ -2,9 +2,8 @@
 
     runtime = trial_runtime(session, trial_id=..., tick_hz_override=settings.tick_hz)
 
-`planner` is the study's name for the condition (what analyses group by); `planner_effective`
-is what the engine runs. When they differ (a contract planner this engine lacks, mapped to
-greedy), `planner_params` is empty: the requested planner's parameters do not fit another one.
+`planner` is the study's planner for the condition (what analyses group by and what runs),
+with its `planner_params` from the study config.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ class TrialRuntime:
     practice: bool
     layout: str
     planner: str
-    planner_effective: str
     planner_params: dict[str, Any]
     seed: int
     status: str
@@ -55,7 +53,6 @@ def runtime_for(trial: Trial, *, tick_hz_override: float | None = None) -> Trial
     if trial.practice and config.practice is not None:
         horizon = config.practice.horizon or horizon
         time_limit = config.practice.time_limit_s or time_limit
-    substituted = trial.planner != trial.planner_effective
     return TrialRuntime(
         trial_id=trial.id,
         participant_id=participant.id,
@@ -64,8 +61,7 @@ def runtime_for(trial: Trial, *, tick_hz_override: float | None = None) -> Trial
         practice=trial.practice,
         layout=trial.layout,
         planner=trial.planner,
-        planner_effective=trial.planner_effective,
-        planner_params={} if substituted else dict(trial.planner_params),
+        planner_params=dict(trial.planner_params),
         seed=trial.seed,
         status=trial.status,
         last_tick=trial.last_tick,
