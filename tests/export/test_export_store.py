@@ -18,7 +18,7 @@ from steakhouse.store.db import Database
 from steakhouse.store.export import FORMULA_STARTS, TABLES, format_cell
 from steakhouse.store.export_columns import METRIC_COLUMNS, Column
 
-from .factories import HOSTILE, SLUG, UNICODE_TEXT, SeededStudy, add_events, seed_study
+from tests.utils.factories import HOSTILE, SLUG, UNICODE_TEXT, SeededStudy, add_events, seed_study
 
 TRIALS_FIXED_HEADER = [
     "study", "participant_id", "external_key", "ext_PROLIFIC_PID", "ext_SESSION_ID",
