@@ -13,6 +13,7 @@ from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import Action
 from steakhouse.server.game.messages import MessageError
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
+from steakhouse.sim.measures import trial_measures
 from steakhouse.sim.replay import replay
 
 
@@ -91,6 +92,20 @@ def test_interrupt_cancels_the_subtask_and_is_one_input_per_tick(practice: Kitch
     # The next tick has no input left: the human stays.
     nxt = runner.human_move()
     assert nxt.action == Action.STAY and not nxt.interrupt
+
+
+def test_a_new_subtask_picked_while_one_is_unfinished_is_an_interrupt(practice: Kitchen) -> None:
+    runner = TrialRunner(practice, seed=4, max_ticks=50)
+    runner.pick("pickup_meat")
+    first = runner.advance(runner.human_move(), runner.robot_move(None))
+    assert not first["interrupt"] and first["human_subtask"] == "pickup_meat" and runner.subtask == "pickup_meat"
+    runner.pick("pickup_meat")  # the same one again: no change of mind
+    assert not runner.human_move().interrupt
+    runner.pick("pickup_onion")
+    row = runner.advance(runner.human_move(), runner.robot_move(None))
+    assert row["interrupt"] and row["human_subtask"] == "pickup_onion" and row["subtask_picked"] == "pickup_onion"
+    measures = trial_measures([first, row])
+    assert measures["interruptions"] == 1 and measures["redundant_actions"] == int(first["human_action"] != "stay")
 
 
 def test_bad_inputs_change_nothing(practice: Kitchen) -> None:
