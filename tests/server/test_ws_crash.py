@@ -71,6 +71,7 @@ def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
         async def resume() -> tuple[int, dict | None, int]:
             ws = await open_socket(trial_ws(second, trial, entry["token"]))
             first_frame = await recv(ws)
+            assert first_frame["type"] == "frame", first_frame
             await ws.close()
             last, end = await _play(trial_ws(second, trial, entry["token"]), policy)
             return first_frame["tick"], end, last

@@ -66,11 +66,14 @@ def test_freed_and_stale_leases(db: Database) -> None:
         s.commit()
     with db.session() as s:
         assert leases.stale_trials(s, statuses=[trials.RUNNING], now=NOW + 1) == []
-        assert leases.stale_for(s, trial_id=TRIAL, now=NOW + leases.LEASE_S + 2) == pytest.approx(2.0)
-        leases.release(s, leases.Lease(TRIAL, "a", a.epoch + 5))  # not ours (an old epoch): no effect
-        assert leases.stale_for(s, trial_id=TRIAL, now=NOW + 1) < 0
+        late = NOW + leases.LEASE_S + 2
+        assert leases.stale_trials(s, statuses=[trials.RUNNING], now=late) == [(TRIAL, pytest.approx(2.0))]
+        # Even the lease's own instance does not take a live lease as a stale one.
+        assert leases.take_stale(s, trial_id=TRIAL, owner="a", now=NOW + 1, min_stale=float("inf")) is None
+        assert leases.take_stale(s, trial_id=TRIAL, owner="b", now=late, min_stale=5.0) is None
+        leases.release(s, leases.Lease(TRIAL, "a", a.epoch + 5))  # not ours (another epoch): no effect
+        assert leases.take_stale(s, trial_id=TRIAL, owner="a", now=NOW + 1, min_stale=float("inf")) is None
         assert leases.release_owner(s, owner="a") == 1  # a restarted: its old leases are free
-        assert leases.stale_for(s, trial_id=TRIAL, now=NOW + 1) == float("inf")
-        c = leases.acquire(s, trial_id=TRIAL, owner="c", now=NOW + 1)
+        c = leases.take_stale(s, trial_id=TRIAL, owner="c", now=NOW + 1, min_stale=float("inf"))
         s.commit()
-    assert c.epoch == a.epoch + 1
+    assert c is not None and c.epoch == a.epoch + 1

@@ -80,6 +80,20 @@ def acquire(session: Session, *, trial_id: str, owner: str, now: float, ttl: flo
     return Lease(trial_id, owner, row.epoch)
 
 
+def take_stale(session: Session, *, trial_id: str, owner: str, now: float, min_stale: float) -> Lease | None:
+    """Take the lease only if, checked under its row lock, nobody has renewed it for
+    `min_stale` seconds (inf: only a free or never-taken lease). None otherwise: an instance
+    (maybe this very one, for a participant who just came back) runs the trial now."""
+    row = _locked(session, trial_id)
+    stale = float("inf") if row is None or row.owner is None else now - row.expires_at
+    if stale < min_stale:
+        return None
+    try:
+        return acquire(session, trial_id=trial_id, owner=owner, now=now)
+    except LeaseHeld:
+        return None
+
+
 def renew(session: Session, leases: Sequence[Lease], *, now: float, ttl: float = LEASE_S) -> set[str]:
     """Lock these leases and extend the ones still current; returns the trial ids whose lease
     is lost (taken over). Call it first in a transaction that writes those trials' rows, and
@@ -139,12 +153,3 @@ def stale_trials(session: Session, *, statuses: Sequence[str], now: float) -> li
         if owner is None or expires_at is None or expires_at <= now:
             found.append((trial_id, float("inf") if owner is None or expires_at is None else now - expires_at))
     return found
-
-
-def stale_for(session: Session, *, trial_id: str, now: float) -> float:
-    """How long the trial's lease has not been renewed (inf when free or never taken; <= 0
-    while it is live)."""
-    row = session.get(TrialLease, trial_id)
-    if row is None or row.owner is None:
-        return float("inf")
-    return now - row.expires_at

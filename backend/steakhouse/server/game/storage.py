@@ -195,13 +195,12 @@ class TrialStorage:
                 if trial is None:
                     continue
                 if trial.status == trial_store.RUNNING and stale_s == float("inf"):
-                    try:
-                        with session.begin_nested():
-                            lease = leases.acquire(session, trial_id=trial_id, owner=owner, now=now)
-                            trial_store.update_trial_progress(session, trial_id=trial_id, status=trial_store.PAUSED)
-                            leases.release(session, lease)
-                    except leases.LeaseHeld:
-                        continue  # just taken by an instance its participant reached
+                    with session.begin_nested():
+                        lease = leases.take_stale(session, trial_id=trial_id, owner=owner, now=now, min_stale=stale_s)
+                        if lease is None:
+                            continue  # just taken by the instance its participant reached (maybe this one)
+                        trial_store.update_trial_progress(session, trial_id=trial_id, status=trial_store.PAUSED)
+                        leases.release(session, lease)
                 runtime = trial_runtime(session, trial_id=trial_id)
                 found.append((trial_id, runtime.disconnect_grace_s if runtime else 0.0))
             session.commit()
@@ -215,12 +214,9 @@ class TrialStorage:
             trial = trial_store.get_trial(session, trial_id=trial_id)
             if trial is None or trial.status not in (trial_store.RUNNING, trial_store.PAUSED):
                 return False
-            if leases.stale_for(session, trial_id=trial_id, now=now) < unseen_s:
+            lease = leases.take_stale(session, trial_id=trial_id, owner=owner, now=now, min_stale=unseen_s)
+            if lease is None:
                 return False  # run again meanwhile (or its instance only lost the database)
-            try:
-                lease = leases.acquire(session, trial_id=trial_id, owner=owner, now=now)
-            except leases.LeaseHeld:
-                return False
             metrics = trial_metrics(self._payloads(session, trial_id))
             metrics["pause_log"] = list((trial.last_state or {}).get("pauses", []))
             trial_store.finish_trial(session, trial_id=trial_id, status=trial_store.ABANDONED, metrics=metrics)
