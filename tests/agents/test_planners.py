@@ -160,6 +160,8 @@ def test_tiny_budget_never_raises(name: str, seconds: float) -> None:
     assert decision.action in ACTIONS
     assert isinstance(decision.memory, PlannerMemory)
     assert decision.info["budget_hit"] in (True, False)
+    # The diagnostics are stored as JSON (PostgreSQL JSONB refuses NaN and infinities).
+    json.dumps(decision.info, allow_nan=False)
 
 
 @pytest.mark.parametrize("name", PLANNERS)

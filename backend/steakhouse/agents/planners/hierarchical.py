@@ -190,7 +190,9 @@ class HierarchicalPlanner:
         info = {
             "belief": {NAMES[i]: round(float(p), 4) for i, p in enumerate(belief) if p >= 0.05},
             "believed": [n for n, _ in believed],
-            "q": {a.label: round(float(v), 3) for a, v in zip(ACTIONS, q, strict=True)},
+            # No round inside the budget leaves q at -inf: say nothing rather than store a
+            # non-finite number (JSON has none; PostgreSQL's JSONB refuses it).
+            "q": {a.label: round(float(v), 3) for a, v in zip(ACTIONS, q, strict=True)} if rounds else {},
             "rounds": rounds,
             "rollouts": rounds * len(ACTIONS) * len(believed),
             "abstract_evals": self.valuer.evals - evals0,
