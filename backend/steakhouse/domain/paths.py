@@ -17,6 +17,7 @@ from steakhouse.domain.layout import NEIGHBOURS, Layout, Pos
 from steakhouse.domain.state import ACTIONS, DIRECTIONS, FACING_INDEX, FACINGS, Action, AgentState
 
 UNREACHABLE = np.iinfo(np.int16).max
+BEST_LIMIT = 100_000
 MOVES: tuple[Action, ...] = (Action.UP, Action.DOWN, Action.LEFT, Action.RIGHT)
 
 
@@ -26,10 +27,18 @@ class PathTables:
     targets: tuple[Pos, ...]
     dist: np.ndarray  # int16 [n_targets, height, width, 4]
     index: dict[Pos, int] = field(repr=False)
+    # The same distances as nested Python lists [t][y][x][f] (indexing them is several times
+    # cheaper than a numpy scalar read, and the planners' rollouts ask millions of times), and
+    # best_actions' answers, a pure function of their arguments.
+    rows: list = field(init=False, repr=False, compare=False)
+    _best: dict[tuple, tuple[Action, ...]] = field(init=False, repr=False, compare=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rows", self.dist.tolist())
 
     def distance(self, agent: AgentState, target: Pos) -> int:
         x, y = agent.pos
-        return int(self.dist[self.index[target], y, x, FACING_INDEX[agent.facing]])
+        return self.rows[self.index[target]][y][x][FACING_INDEX[agent.facing]]
 
     def distance_from(self, pos: Pos, target: Pos) -> int:
         """Fewest actions from pos with the best facing (used for costs between abstract states)."""
@@ -52,18 +61,27 @@ class PathTables:
         Returns [INTERACT] when already in place; otherwise the moves with the smallest remaining
         distance (ties are for the caller's seeded RNG to break).
         """
-        t = self.index[target]
+        key = (agent.pos, agent.facing, target, blocked)
+        found = self._best.get(key)
+        if found is None:
+            if len(self._best) >= BEST_LIMIT:
+                self._best.clear()  # bounded: a long-running server must not grow without end
+            found = self._best[key] = self._best_actions(agent, target, blocked)
+        return list(found)
+
+    def _best_actions(self, agent: AgentState, target: Pos, blocked: Pos | None) -> tuple[Action, ...]:
+        table = self.rows[self.index[target]]
         here = self.distance(agent, target)
         if here == 0:
-            return [Action.INTERACT]
+            return (Action.INTERACT,)
         scored: list[tuple[int, Action]] = []
         for action in MOVES:
             d = DIRECTIONS[action]
             nxt = (agent.pos[0] + d[0], agent.pos[1] + d[1])
             pos = nxt if self.layout.walkable(nxt) and nxt != blocked else agent.pos
-            scored.append((int(self.dist[t, pos[1], pos[0], FACING_INDEX[d]]), action))
+            scored.append((table[pos[1]][pos[0]][FACING_INDEX[d]], action))
         best = min(s for s, _ in scored)
-        return [a for s, a in scored if s == best]
+        return tuple(a for s, a in scored if s == best)
 
 
 def _goal_states(layout: Layout, target: Pos) -> list[tuple[Pos, int]]:

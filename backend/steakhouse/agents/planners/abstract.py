@@ -166,9 +166,7 @@ class AbstractValuer:
         # The human picks at random among equally valuable next subtasks: a robot subtask is
         # worth its mean over them (the robot does not know which the human will pick).
         nexts: tuple[str | None, ...] = human_next or (None,)
-        scored = [
-            (sum(self._simulate(state, human_subtask, n, c) for n in nexts) / len(nexts), c) for c in candidates
-        ]
+        scored = [(sum(self._simulate(state, human_subtask, n, c) for n in nexts) / len(nexts), c) for c in candidates]
         return max(scored) if scored else (0.0, "place_on_counter")
 
     # -- the look-ahead -------------------------------------------------------------------------

@@ -60,7 +60,7 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.agents.context import kitchen as build_kitchen
 from steakhouse.agents.planners.abstract import AbstractValuer
 from steakhouse.agents.planners.config import PlannerConfig
-from steakhouse.agents.planners.rollout import RolloutEnd, rollout
+from steakhouse.agents.planners.rollout import RolloutEnd, StepMemo, rollout
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event
 from steakhouse.domain.seeding import derived_rng
@@ -105,6 +105,7 @@ class HierarchicalPlanner:
         )
         self.valuer = AbstractValuer(self.kitchen, cfg)
         self._robot_var = len(self.kitchen.knowledge.vars) - 1
+        self._steps: StepMemo = {}  # rollout steps, a pure function of their key (rollout.py)
 
     # -- memory --------------------------------------------------------------------------------
     def initial_memory(self, state: WorldState) -> PlannerMemory:
@@ -162,7 +163,9 @@ class HierarchicalPlanner:
             for ai, first in enumerate(ACTIONS):
                 for name, weight in believed:
                     shared.bit_generator.state = start
-                    end = rollout(k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan, shared)
+                    end = rollout(
+                        k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan, shared, self._steps
+                    )
                     then = self._next_choice(end) if self.fov_aware else None
                     v = self.valuer.value(end.state, end.subtask, then)
                     round_q[ai] += weight * (end.reward + end.discount * v)

@@ -45,6 +45,14 @@ def event_reward(cfg: PlannerConfig, events: tuple[Event, ...]) -> float:
     return total
 
 
+# One step's outcome once both actions are known: (state after, KB after, the modelled human's
+# subtask after, the step's reward less its cost). Everything in it is a pure function of the key
+# (state, KB, subtask, both actions, perfect_human), so rollouts that share a prefix (the same
+# first steps in every round, or under every continuation) share it.
+StepMemo = dict[tuple, tuple[WorldState, KnowledgeBase, str, float]]
+MEMO_LIMIT = 20_000  # entries hold a state and a KB: bounded so a worker's memory stays small
+
+
 def rollout(
     kitchen: Kitchen,
     cfg: PlannerConfig,
@@ -55,31 +63,55 @@ def rollout(
     actions: list[Action | None],
     robot_plan: str,
     rng: np.random.Generator,
+    memo: StepMemo | None = None,
 ) -> RolloutEnd:
     """`actions[i]` is the robot's action at step i, or None for "the next step of robot_plan"
-    (exploration mixes purposeful steps with random ones)."""
-    layout, km = kitchen.layout, kitchen.knowledge
-    robot_var = len(km.vars) - 1
+    (exploration mixes purposeful steps with random ones). `memo` (optional, kept by the caller)
+    caches the deterministic part of each step; it never changes the result."""
+    layout, paths = kitchen.layout, kitchen.paths
+    memo = {} if memo is None else memo
+    next_action = subtasks.next_action
+    gamma = cfg.gamma
     total, disc = 0.0, 1.0
     for planned in actions:
-        robot_action = planned if planned is not None else subtasks.next_action(
-            layout, kitchen.paths, state, ROBOT, robot_plan, rng
-        )
-        human_action = subtasks.next_action(layout, kitchen.paths, state, HUMAN, subtask, rng)
-        after, events = step(layout, state, (human_action, robot_action))
-        new_kb = km.perfect(after) if perfect_human else km.update(kb, after, events)
-        total += disc * (event_reward(cfg, events) - (cfg.step_cost if robot_action != Action.STAY else 0.0))
-        disc *= cfg.gamma
-        holding = after.human.holding
-        # The modelled human keeps its intended subtask until its hands change, the subtask ends,
-        # or what it knows changes its greedy choice (this is how being seen changes its plan).
-        done = subtasks.progress(layout, state, after, HUMAN, subtask, human_action, events) != subtasks.Progress.ACTIVE
-        if done or holding != state.human.holding or not subtasks.can_start(subtask, holding):
-            subtask = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
-        elif new_kb.values != kb.values:
-            old = choose_subtask(kitchen, kb.values, holding, kb.values[robot_var], None)
-            new = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
-            if new != old:
-                subtask = new
-        state, kb = after, new_kb
+        robot_action = planned if planned is not None else next_action(layout, paths, state, ROBOT, robot_plan, rng)
+        human_action = next_action(layout, paths, state, HUMAN, subtask, rng)
+        key = (state, kb, subtask, human_action, robot_action, perfect_human)
+        found = memo.get(key)
+        if found is None:
+            if len(memo) >= MEMO_LIMIT:
+                memo.clear()
+            found = memo[key] = _step(kitchen, cfg, state, kb, perfect_human, subtask, human_action, robot_action)
+        state, kb, subtask, gain = found
+        total += disc * gain
+        disc *= gamma
     return RolloutEnd(state, kb, subtask, total, disc)
+
+
+def _step(
+    kitchen: Kitchen,
+    cfg: PlannerConfig,
+    state: WorldState,
+    kb: KnowledgeBase,
+    perfect_human: bool,
+    subtask: str,
+    human_action: Action,
+    robot_action: Action,
+) -> tuple[WorldState, KnowledgeBase, str, float]:
+    layout, km = kitchen.layout, kitchen.knowledge
+    robot_var = len(km.vars) - 1
+    after, events = step(layout, state, (human_action, robot_action))
+    new_kb = km.perfect(after) if perfect_human else km.update(kb, after, events)
+    gain = event_reward(cfg, events) - (cfg.step_cost if robot_action != Action.STAY else 0.0)
+    holding = after.human.holding
+    # The modelled human keeps its intended subtask until its hands change, the subtask ends,
+    # or what it knows changes its greedy choice (this is how being seen changes its plan).
+    done = subtasks.progress(layout, state, after, HUMAN, subtask, human_action, events) != subtasks.Progress.ACTIVE
+    if done or holding != state.human.holding or not subtasks.can_start(subtask, holding):
+        subtask = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
+    elif new_kb.values != kb.values:
+        old = choose_subtask(kitchen, kb.values, holding, kb.values[robot_var], None)
+        new = choose_subtask(kitchen, new_kb.values, holding, new_kb.values[robot_var], None)
+        if new != old:
+            subtask = new
+    return after, new_kb, subtask, gain
