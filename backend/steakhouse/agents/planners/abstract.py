@@ -76,6 +76,9 @@ class AbstractValuer:
         self.plans: dict[tuple, str] = {}
         self._legs: dict[tuple, tuple[Pos, int] | None] = {}
         self._status_memo: dict[tuple, tuple[str, ...]] = {}
+        self._choices: dict[tuple, str] = {}
+        # γ^t for every t in the look-ahead window (the same floats as gamma ** t).
+        self._pows = [cfg.gamma**t for t in range(cfg.abstract_horizon + 1)]
         self.hits = 0
         self.evals = 0
         r = cfg.rewards
@@ -213,36 +216,44 @@ class AbstractValuer:
     def _simulate(
         self, state: WorldState, human_subtask: str | None, human_next: str | None, robot_first: str
     ) -> float:
-        k, cfg, lay = self.k, self.cfg, self.k.layout
+        cfg, lay = self.cfg, self.k.layout
         h, r = state.agents
         agents = [_Agent(h.pos, h.holding, human_subtask, 0, human_next), _Agent(r.pos, r.holding, robot_first, 0)]
         # Grill contents as absolute ready times; boards and sinks as counts.
-        ready: list[int | None] = [None if g is None else max(0, lay.cook_time - g) for g in state.grills]
+        cook = lay.cook_time
+        ready: list[int | None] = [None if g is None else max(0, cook - g) for g in state.grills]
         boards, sinks = list(state.boards), list(state.sinks)
         delivered, orders = state.delivered, state.orders
-        gamma, value, horizon = cfg.gamma, 0.0, cfg.abstract_horizon
+        value, horizon, depth, time_cost = 0.0, cfg.abstract_horizon, cfg.abstract_depth, cfg.time_cost
+        pows, needs, stations, legs, choices = self._pows, _NEEDS, _STATIONS, self._legs, self._choices
         completed, guard = 0, 0
-        while completed < cfg.abstract_depth and delivered < orders and guard < 4 * cfg.abstract_depth:
+        while completed < depth and delivered < orders and guard < 4 * depth:
             guard += 1
             who = HUMAN if agents[HUMAN].free_at <= agents[ROBOT].free_at else ROBOT
             a, other = agents[who], agents[1 - who]
             t = a.free_at
             if t >= horizon:
                 break
-            grills_now = [None if x is None else lay.cook_time - max(0, x - t) for x in ready]
-            if a.subtask is not None and subtasks.can_start(a.subtask, a.holding):
-                name = a.subtask
+            name = a.subtask
+            need = None if name is None else needs[name]
+            if name is not None and ((need == "*" and a.holding is not None) or need == a.holding):
+                pass  # subtasks.can_start(name, a.holding): keep the current subtask
             elif a.then is not None and a.holding is None:
                 # The human's first free choice is the one it made on its KB (possibly stale:
                 # a redundant trip); from then on its KB matches the world.
                 name, a.then = a.then, None
             else:
-                statuses = (*self._statuses(grills_now, boards, sinks), other.holding or "nothing")
-                name = choose_subtask(k, statuses, a.holding, other.holding or "nothing", None)
-                if who == ROBOT:
-                    name = self._unblock(statuses, a.holding, other.holding) or name
+                grills_now = tuple([None if x is None else cook - max(0, x - t) for x in ready])
+                key = (grills_now, tuple(boards), tuple(sinks), a.holding, other.holding, who)
+                name = choices.get(key)
+                if name is None:
+                    if len(choices) >= CACHE_LIMIT:
+                        choices.clear()
+                    name = choices[key] = self._choose(grills_now, boards, sinks, a.holding, other.holding, who)
             a.subtask = None
-            leg = self._leg(a.pos, name)
+            leg = legs.get((a.pos, stations[name]), _MISSING)
+            if leg is _MISSING:
+                leg = self._leg(a.pos, name)
             if leg is None:
                 a.free_at = t + 1
                 continue
@@ -261,11 +272,23 @@ class AbstractValuer:
             # The paper's V = -C + R - C + R ...: costs in timesteps, rewards discounted by time.
             # Every state is judged over the same time window, so doing less never looks better.
             if arrive <= horizon:
-                value += gain * gamma**arrive
-            value -= cfg.time_cost * (min(arrive, horizon) - t)
+                value += gain * pows[arrive]
+            value -= time_cost * (min(arrive, horizon) - t)
             a.free_at = arrive
             completed += 1
         return value
+
+    def _choose(
+        self, grills: tuple, boards: list, sinks: list, holding: str | None, partner: str | None, who: int
+    ) -> str:
+        """An agent's next subtask in the look-ahead, where the KB matches the world: the greedy
+        rule (fixed order), the robot serving what its partner waits for first. A pure function
+        of its arguments (memoised by `_simulate`)."""
+        statuses = (*self._statuses(grills, boards, sinks), partner or "nothing")
+        name = choose_subtask(self.k, statuses, holding, partner or "nothing", None)
+        if who == ROBOT:
+            name = self._unblock(statuses, holding, partner) or name
+        return name
 
     def _leg(self, pos: Pos, name: str) -> tuple[Pos, int] | None:
         """Nearest station of the subtask's kind from pos and the steps to it (cached: positions
@@ -352,6 +375,11 @@ _OWN_EFFECT: dict[str, tuple[str, tuple[str, ...], str]] = {
     "pickup_steak": ("grill", ("cooking", "ready"), "empty"),  # it waits at the grill for the steak
     "pickup_garnish": ("board", ("garnish",), "empty"),
 }
+
+
+_NEEDS = {name: spec.needs for name, spec in subtasks.SPECS.items()}
+_STATIONS = {name: spec.station for name, spec in subtasks.SPECS.items()}
+_MISSING = object()
 
 
 def _as_agent(pos: Pos) -> AgentState:
