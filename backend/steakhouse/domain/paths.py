@@ -40,16 +40,23 @@ class PathTables:
         x, y = agent.pos
         return self.rows[self.index[target]][y][x][FACING_INDEX[agent.facing]]
 
+    def distance_at(self, pos: Pos, facing: Pos, target: Pos) -> int:
+        """`distance` for an agent at pos facing `facing` (no AgentState needed)."""
+        return self.rows[self.index[target]][pos[1]][pos[0]][FACING_INDEX[facing]]
+
     def distance_from(self, pos: Pos, target: Pos) -> int:
         """Fewest actions from pos with the best facing (used for costs between abstract states)."""
         x, y = pos
         return int(self.dist[self.index[target], y, x].min())
 
     def nearest(self, agent: AgentState, candidates: tuple[Pos, ...]) -> Pos | None:
+        x, y = agent.pos
+        f = FACING_INDEX[agent.facing]
+        rows, index = self.rows, self.index
         best: Pos | None = None
         best_d = UNREACHABLE
         for c in candidates:
-            d = self.distance(agent, c)
+            d = rows[index[c]][y][x][f]
             if d < best_d:
                 best, best_d = c, d
         return best

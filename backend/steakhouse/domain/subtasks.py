@@ -147,7 +147,7 @@ def _stalled(paths: PathTables, agent: AgentState, goal: Pos, best: Action, bloc
     d = DIRECTIONS[best]
     nxt = (agent.pos[0] + d[0], agent.pos[1] + d[1])
     pos = nxt if paths.layout.walkable(nxt) and nxt != blocked else agent.pos
-    return paths.distance(AgentState(pos, d), goal) >= paths.distance(agent, goal)
+    return paths.distance_at(pos, d, goal) >= paths.distance(agent, goal)
 
 
 def _free(layout: Layout, pos: Pos, d: Pos, other: Pos) -> bool:

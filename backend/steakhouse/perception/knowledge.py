@@ -106,7 +106,16 @@ class KnowledgeModel:
         self._station_views: dict[tuple[Pos, Pos], tuple[bool, ...]] = {}
 
     def statuses(self, state: WorldState) -> tuple[str, ...]:
-        return tuple(world_status(self.layout, state, v) for v in self.vars)
+        # world_status of every variable, in vars order (grills, boards, sinks by index, then the
+        # robot), written out: the planners' rollouts ask this at every step.
+        lay = self.layout
+        cook, chop, wash = lay.cook_time, lay.chop_time, lay.wash_time
+        return (
+            *[grill_status(g, cook) for g in state.grills],
+            *[board_status(b, chop) for b in state.boards],
+            *[sink_status(s, wash) for s in state.sinks],
+            state.robot.holding or "nothing",
+        )
 
     def initial(self, state: WorldState) -> KnowledgeBase:
         n = len(self.vars)
@@ -124,7 +133,7 @@ class KnowledgeModel:
         human = state.human
         shown = self._stations_in_view(human.pos, human.facing)
         robot_seen = state.robot.pos in self.fov.tiles(human.pos, human.facing)
-        view = tuple(w if seen else None for w, seen in zip(world, (*shown, robot_seen), strict=True))
+        view = tuple([w if seen else None for w, seen in zip(world, (*shown, robot_seen), strict=True)])
         known = None
         for e in events:
             if e.agent == HUMAN and e.pos is not None:

@@ -77,6 +77,7 @@ class AbstractValuer:
         self._legs: dict[tuple, tuple[Pos, int] | None] = {}
         self._status_memo: dict[tuple, tuple[str, ...]] = {}
         self._choices: dict[tuple, str] = {}
+        self._next_memo: dict[tuple, tuple[str, ...] | None] = {}
         # γ^t for every t in the look-ahead window (the same floats as gamma ** t).
         self._pows = [cfg.gamma**t for t in range(cfg.abstract_horizon + 1)]
         self.hits = 0
@@ -133,7 +134,18 @@ class AbstractValuer:
         options), on its KB: the KB at the rollout's end, changed only by the human's own work on
         the way (finishing `subtask`, then carrying what it holds where it goes, per that KB).
         None if no chain of its subtasks gets its hands empty (every carry chain ends within
-        four; the loop bound is a guard)."""
+        four; the loop bound is a guard). Memoised: a pure function of its arguments."""
+        key, memo = (kb_values, holding, subtask), self._next_memo
+        if key in memo:
+            return memo[key]
+        if len(memo) >= CACHE_LIMIT:
+            memo.clear()
+        found = memo[key] = self._next_choice(kb_values, holding, subtask)
+        return found
+
+    def _next_choice(
+        self, kb_values: tuple[str, ...], holding: str | None, subtask: str | None
+    ) -> tuple[str, ...] | None:
         k = self.k
         values = list(kb_values)
         name = subtask
@@ -251,9 +263,8 @@ class AbstractValuer:
                         choices.clear()
                     name = choices[key] = self._choose(grills_now, boards, sinks, a.holding, other.holding, who)
             a.subtask = None
-            leg = legs.get((a.pos, stations[name]), _MISSING)
-            if leg is _MISSING:
-                leg = self._leg(a.pos, name)
+            where = (a.pos, stations[name])
+            leg = legs[where] if where in legs else self._leg(a.pos, name)
             if leg is None:
                 a.free_at = t + 1
                 continue
@@ -379,7 +390,6 @@ _OWN_EFFECT: dict[str, tuple[str, tuple[str, ...], str]] = {
 
 _NEEDS = {name: spec.needs for name, spec in subtasks.SPECS.items()}
 _STATIONS = {name: spec.station for name, spec in subtasks.SPECS.items()}
-_MISSING = object()
 
 
 def _as_agent(pos: Pos) -> AgentState:
