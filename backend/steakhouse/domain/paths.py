@@ -32,6 +32,8 @@ class PathTables:
     # best_actions' answers, a pure function of their arguments.
     rows: list = field(init=False, repr=False, compare=False)
     _best: dict[tuple, tuple[Action, ...]] = field(init=False, repr=False, compare=False, default_factory=dict)
+    # subtasks.next_action's deterministic part, per (state, agent, subtask).
+    memo: dict[tuple, tuple] = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows", self.dist.tolist())

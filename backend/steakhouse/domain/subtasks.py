@@ -103,38 +103,66 @@ def next_action(
     name: str,
     rng: np.random.Generator,
 ) -> Action:
-    """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks)."""
-    agent = state.agents[who]
-    goal = target(layout, paths, state, agent, name)
-    if goal is None:
+    """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks).
+
+    Everything but the draws is a pure function of (state, who, name), so it is worked out once
+    (`_plan`) and memoised per layout (`paths.memo`); the draws are made here, in the same order
+    and under the same conditions every time."""
+    key = (state, who, name)
+    memo = paths.memo
+    plan = memo.get(key)
+    if plan is None:
+        if len(memo) >= PLAN_LIMIT:
+            memo.clear()  # bounded: a long-running server must not grow without end
+        plan = memo[key] = _plan(layout, paths, state, who, name)
+    options, aside, moves, waits = plan
+    if not options:
         return Action.STAY
-    partner = state.agents[1 - who]
-    options = paths.best_actions(agent, goal, blocked=partner.pos)
-    if options == [Action.INTERACT]:
+    if options[0] == Action.INTERACT:
         # In place but the partner wants this very tile (it faces us), or we can only wait here
         # while the partner is close: half the time, step aside, so a station with a single
         # access tile cannot deadlock the two agents.
-        near = abs(partner.pos[0] - agent.pos[0]) + abs(partner.pos[1] - agent.pos[1]) <= 2
-        blocking = partner.faced == agent.pos or (near and not _would_change(layout, state, who))
-        if blocking and rng.random() < 0.5:
-            moves = [a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos)]
-            if moves:
-                return moves[int(rng.integers(len(moves)))]
-        return Action.INTERACT
-    if _stalled(paths, agent, goal, options[0], partner.pos) and rng.random() < 0.5:
-        # The partner stands on every shortest way on (often each agent on the other's path), so
-        # no move makes progress and both could wait forever: half the time, step aside instead.
-        moves = [a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos)]
-        if moves:
+        if aside and rng.random() < 0.5 and moves:
             return moves[int(rng.integers(len(moves)))]
-    choice = options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
-    d = DIRECTIONS[choice]
-    dest = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+        return Action.INTERACT
+    # Stalled: the partner stands on every shortest way on (often each agent on the other's
+    # path), so no move makes progress and both could wait forever: half the time, step aside.
+    if aside and rng.random() < 0.5 and moves:
+        return moves[int(rng.integers(len(moves)))]
+    i = int(rng.integers(len(options))) if len(options) > 1 else 0
     # Two agents heading for the same tile would collide forever if both insisted; when the
     # partner faces our next tile, wait half the time (seeded), so one of them goes first.
-    if partner.faced == dest and dest != agent.pos and rng.random() < 0.5:
+    if waits[i] and rng.random() < 0.5:
         return Action.STAY
-    return choice
+    return options[i]
+
+
+PLAN_LIMIT = 20_000
+_Plan = tuple[tuple[Action, ...], bool, tuple[Action, ...], tuple[bool, ...]]
+
+
+def _plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> _Plan:
+    """next_action's deterministic part: (the best actions toward the goal, () if there is
+    none; whether to step aside half the time; the moves for stepping aside; per best action,
+    whether to wait half the time because the partner faces its destination)."""
+    agent = state.agents[who]
+    goal = target(layout, paths, state, agent, name)
+    if goal is None:
+        return (), False, (), ()
+    partner = state.agents[1 - who]
+    options = tuple(paths.best_actions(agent, goal, blocked=partner.pos))
+    moves = tuple(a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos))
+    if options == (Action.INTERACT,):
+        near = abs(partner.pos[0] - agent.pos[0]) + abs(partner.pos[1] - agent.pos[1]) <= 2
+        blocking = partner.faced == agent.pos or (near and not _would_change(layout, state, who))
+        return options, blocking, moves, (False,)
+    stalled = _stalled(paths, agent, goal, options[0], partner.pos)
+    waits = []
+    for choice in options:
+        d = DIRECTIONS[choice]
+        dest = (agent.pos[0] + d[0], agent.pos[1] + d[1])
+        waits.append(partner.faced == dest and dest != agent.pos)
+    return options, stalled, moves, tuple(waits)
 
 
 def _would_change(layout: Layout, state: WorldState, who: int) -> bool:
