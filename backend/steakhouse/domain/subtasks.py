@@ -106,8 +106,12 @@ def next_action(
     """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks).
 
     Everything but the draws is a pure function of (state, who, name), so it is worked out once
-    (`_plan`) and memoised per layout (`paths.memo`); the draws are made here, in the same order
-    and under the same conditions every time."""
+    (`action_plan`, memoised per layout in `paths.memo`); `draw_action` makes the draws."""
+    return draw_action(action_plan(layout, paths, state, who, name), rng)
+
+
+def action_plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> ActionPlan:
+    """next_action's deterministic part for (state, who, name), memoised per layout."""
     key = (state, who, name)
     memo = paths.memo
     plan = memo.get(key)
@@ -115,6 +119,12 @@ def next_action(
         if len(memo) >= PLAN_LIMIT:
             memo.clear()  # bounded: a long-running server must not grow without end
         plan = memo[key] = _plan(layout, paths, state, who, name)
+    return plan
+
+
+def draw_action(plan: ActionPlan, rng: np.random.Generator) -> Action:
+    """next_action's seeded draws on its deterministic part (always in the same order and under
+    the same conditions)."""
     options, aside, moves, waits = plan
     if not options:
         return Action.STAY
@@ -138,10 +148,10 @@ def next_action(
 
 
 PLAN_LIMIT = 20_000
-_Plan = tuple[tuple[Action, ...], bool, tuple[Action, ...], tuple[bool, ...]]
+ActionPlan = tuple[tuple[Action, ...], bool, tuple[Action, ...], tuple[bool, ...]]
 
 
-def _plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> _Plan:
+def _plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> ActionPlan:
     """next_action's deterministic part: (the best actions toward the goal, () if there is
     none; whether to step aside half the time; the moves for stepping aside; per best action,
     whether to wait half the time because the partner faces its destination)."""

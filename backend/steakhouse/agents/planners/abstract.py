@@ -77,6 +77,7 @@ class AbstractValuer:
         self._legs: dict[tuple, tuple[Pos, int] | None] = {}
         self._status_memo: dict[tuple, tuple[str, ...]] = {}
         self._choices: dict[tuple, str] = {}
+        self._cook, self._chop, self._wash = layout.cook_time, layout.chop_time, layout.wash_time
         self._next_memo: dict[tuple, tuple[str, ...] | None] = {}
         # γ^t for every t in the look-ahead window (the same floats as gamma ** t).
         self._pows = [cfg.gamma**t for t in range(cfg.abstract_horizon + 1)]
@@ -322,33 +323,32 @@ class AbstractValuer:
     ) -> tuple[float | None, int]:
         """Effects of completing `name` at time `arrive`: (reward, completion time), or
         (None, arrive) when the agent can only wait for the partner."""
-        lay = self.k.layout
         gain = self.reward.get(name, 0.0)
-        spec = subtasks.SPECS[name]
         i = self.slot.get(target, -1)
-        if name in ("pickup_meat", "pickup_onion", "pickup_plate"):
-            a.holding = spec.gives
+        if name in _PICKUPS:
+            a.holding = _GIVES[name]
             return 0.0, arrive
         if name == "place_on_counter":
             a.holding = None
             return 0.0, arrive
-        if name in ("place_meat", "place_onion", "place_plate"):
-            slots = {"place_meat": ready, "place_onion": boards, "place_plate": sinks}[name]
+        if name in _PLACES:
+            slots = ready if name == "place_meat" else boards if name == "place_onion" else sinks
             if slots[i] is not None:
                 return self._to_counter(a, arrive)
             # A grill holds its ready time; a board or sink counts chops / rinses from 0.
-            slots[i] = arrive + lay.cook_time if name == "place_meat" else 0
+            slots[i] = arrive + self._cook if name == "place_meat" else 0
             a.holding = None
             return gain, arrive
-        if name in ("chop_onion", "wash_plate"):
-            slots, needed = (boards, lay.chop_time) if name == "chop_onion" else (sinks, lay.wash_time)
-            if slots[i] is None or slots[i] >= needed:
+        if name == "chop_onion" or name == "wash_plate":
+            work, needed = (boards, self._chop) if name == "chop_onion" else (sinks, self._wash)
+            count = work[i]
+            if count is None or count >= needed:
                 return 0.0, arrive
-            done = arrive + needed - slots[i] - 1  # one interact per remaining chop / rinse
-            slots[i] = needed
+            done = arrive + needed - count - 1  # one interact per remaining chop / rinse
+            work[i] = needed
             return gain, done
         if name == "pickup_clean_plate":
-            if sinks[i] is not None and sinks[i] >= lay.wash_time:
+            if sinks[i] is not None and sinks[i] >= self._wash:
                 sinks[i], a.holding = None, tiles.CLEAN_PLATE
                 return gain, arrive
             return 0.0, arrive
@@ -360,7 +360,7 @@ class AbstractValuer:
                 return gain, done
             return None, arrive
         if name == "pickup_garnish":
-            if boards[i] is not None and boards[i] >= lay.chop_time:
+            if boards[i] is not None and boards[i] >= self._chop:
                 boards[i], a.holding = None, tiles.DISH
                 return gain, arrive
             return None, arrive
@@ -388,6 +388,9 @@ _OWN_EFFECT: dict[str, tuple[str, tuple[str, ...], str]] = {
 }
 
 
+_PICKUPS = frozenset(("pickup_meat", "pickup_onion", "pickup_plate"))
+_PLACES = frozenset(("place_meat", "place_onion", "place_plate"))
+_GIVES = {name: spec.gives for name, spec in subtasks.SPECS.items()}
 _NEEDS = {name: spec.needs for name, spec in subtasks.SPECS.items()}
 _STATIONS = {name: spec.station for name, spec in subtasks.SPECS.items()}
 

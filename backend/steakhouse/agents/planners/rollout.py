@@ -45,12 +45,23 @@ def event_reward(cfg: PlannerConfig, events: tuple[Event, ...]) -> float:
     return total
 
 
-# One step's outcome once both actions are known: (state after, KB after, the modelled human's
-# subtask after, the step's reward less its cost). Everything in it is a pure function of the key
-# (state, KB, subtask, both actions, perfect_human), so rollouts that share a prefix (the same
-# first steps in every round, or under every continuation) share it.
-StepMemo = dict[tuple, tuple[WorldState, KnowledgeBase, str, float]]
-MEMO_LIMIT = 20_000  # entries hold a state and a KB: bounded so a worker's memory stays small
+class _Node:
+    """What a rollout step from (state, KB, modelled human subtask, robot plan, perfect_human)
+    needs, all pure functions of that key: both agents' action plans (subtasks.action_plan,
+    the robot's made when first needed) and, per pair of actions, the step's outcome (state after, KB after, the
+    modelled human's subtask after, the step's reward less its cost). Rollouts that share a
+    prefix (the same first steps in every round, or under every continuation) share it."""
+
+    __slots__ = ("after", "human", "robot")
+
+    def __init__(self, human: subtasks.ActionPlan) -> None:
+        self.human = human
+        self.robot: subtasks.ActionPlan | None = None
+        self.after: dict[tuple[Action, Action], tuple[WorldState, KnowledgeBase, str, float]] = {}
+
+
+StepMemo = dict[tuple, _Node]
+MEMO_LIMIT = 20_000  # nodes hold states and KBs: bounded so a worker's memory stays small
 
 
 def rollout(
@@ -70,18 +81,29 @@ def rollout(
     caches the deterministic part of each step; it never changes the result."""
     layout, paths = kitchen.layout, kitchen.paths
     memo = {} if memo is None else memo
-    next_action = subtasks.next_action
+    action_plan, draw = subtasks.action_plan, subtasks.draw_action
     gamma = cfg.gamma
     total, disc = 0.0, 1.0
     for planned in actions:
-        robot_action = planned if planned is not None else next_action(layout, paths, state, ROBOT, robot_plan, rng)
-        human_action = next_action(layout, paths, state, HUMAN, subtask, rng)
-        key = (state, kb, subtask, human_action, robot_action, perfect_human)
-        found = memo.get(key)
-        if found is None:
+        key = (state, kb, subtask, robot_plan, perfect_human)
+        node = memo.get(key)
+        if node is None:
             if len(memo) >= MEMO_LIMIT:
                 memo.clear()
-            found = memo[key] = _step(kitchen, cfg, state, kb, perfect_human, subtask, human_action, robot_action)
+            node = memo[key] = _Node(action_plan(layout, paths, state, HUMAN, subtask))
+        # The robot's draws come first, then the human's (as subtasks.next_action for each).
+        if planned is None:
+            if node.robot is None:
+                node.robot = action_plan(layout, paths, state, ROBOT, robot_plan)
+            robot_action = draw(node.robot, rng)
+        else:
+            robot_action = planned
+        human_action = draw(node.human, rng)
+        pair = (human_action, robot_action)
+        found = node.after.get(pair)
+        if found is None:
+            found = _step(kitchen, cfg, state, kb, perfect_human, subtask, human_action, robot_action)
+            node.after[pair] = found
         state, kb, subtask, gain = found
         total += disc * gain
         disc *= gamma
