@@ -161,18 +161,23 @@ def _plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: 
         return (), False, (), ()
     partner = state.agents[1 - who]
     options = tuple(paths.best_actions(agent, goal, blocked=partner.pos))
-    moves = tuple(a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos))
     if options == (Action.INTERACT,):
         near = abs(partner.pos[0] - agent.pos[0]) + abs(partner.pos[1] - agent.pos[1]) <= 2
         blocking = partner.faced == agent.pos or (near and not _would_change(layout, state, who))
-        return options, blocking, moves, (False,)
+        return options, blocking, _aside(layout, agent, partner) if blocking else (), (False,)
     stalled = _stalled(paths, agent, goal, options[0], partner.pos)
+    moves = _aside(layout, agent, partner) if stalled else ()
     waits = []
     for choice in options:
         d = DIRECTIONS[choice]
         dest = (agent.pos[0] + d[0], agent.pos[1] + d[1])
         waits.append(partner.faced == dest and dest != agent.pos)
     return options, stalled, moves, tuple(waits)
+
+
+def _aside(layout: Layout, agent: AgentState, partner: AgentState) -> tuple[Action, ...]:
+    """The moves that step aside (into a free floor tile)."""
+    return tuple(a for a, d in DIRECTIONS.items() if _free(layout, agent.pos, d, partner.pos))
 
 
 def _would_change(layout: Layout, state: WorldState, who: int) -> bool:
