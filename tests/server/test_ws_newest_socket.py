@@ -20,9 +20,9 @@ def test_a_socket_dropped_after_its_handshake_never_replaces_the_next_one(ws_ser
         entry = enter_and_consent(ws_server, "wstest", f"newest-{secrets.token_hex(4)}")
         return trial_ws(ws_server, entry["trials"][0]["trial_id"], entry["token"])
 
-    async def go() -> tuple[int, int, list[str]]:
+    async def go() -> tuple[int, int, int, list[str]]:
         url = new_trial()
-        wrong, played, problems = 0, 0, []
+        wrong, played, ended, problems = 0, 0, 0, []
         previous = None
         for _ in range(TRIES):
             dropped = await open_socket(url)
@@ -30,27 +30,33 @@ def test_a_socket_dropped_after_its_handshake_never_replaces_the_next_one(ws_ser
             if previous is not None:
                 previous.transport.abort()
             socket = await open_socket(url)
-            frames = 0
+            frames, used_up = 0, False
             try:
                 while frames < 2:  # the attach frame, then one tick: the dropped one has attached or lost by now
                     message = await recv(socket, 20.0)
                     if message["type"] == "frame":
                         frames += 1
                     elif message["type"] == "trial_end":  # this trial is used up: a fresh one
-                        url = new_trial()
+                        used_up = True
                         break
                     elif message["type"] == "error":
                         wrong += message["code"] == "replaced"
+                        used_up |= message["code"] == "trial_finished"  # it ended between two tries
                         problems.append(message["code"])
             except ConnectionClosed:
                 wrong += socket.close_code == 4000
+                used_up |= socket.close_code == 4409
                 problems.append(f"closed {socket.close_code}")
+            if used_up:
+                url = new_trial()
+                ended += frames == 0
             played += frames > 0
             previous = socket
         if previous is not None:
             await previous.close()
-        return wrong, played, problems
+        return wrong, played, ended, problems
 
-    wrong, played, problems = asyncio.run(go())
+    wrong, played, ended, problems = asyncio.run(go())
     assert wrong == 0, problems
-    assert played >= TRIES - 2, problems  # every new socket got its frame (bar a trial's end)
+    # Every new socket got its frame, bar a try that met its trial's end (then a fresh trial).
+    assert played + ended == TRIES and ended <= 3, problems
