@@ -135,10 +135,24 @@ class Server:
         url = database_url or f"sqlite:///{self.workdir / 'bench.db'}"
         self.base = f"http://127.0.0.1:{free_port()}"
         # Warning level: an access-log line per request would cost the server CPU under test.
-        args = [sys.executable, "-m", "steakhouse.cli.main", "serve", "--port", self.base.rsplit(":", 1)[1],
-                "--database-url", url,
-                "--data-dir", str(self.workdir), "--studies-dir", str(studies), "--tick-hz", str(hz),
-                "--log-level", "warning"]
+        args = [
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "serve",
+            "--port",
+            self.base.rsplit(":", 1)[1],
+            "--database-url",
+            url,
+            "--data-dir",
+            str(self.workdir),
+            "--studies-dir",
+            str(studies),
+            "--tick-hz",
+            str(hz),
+            "--log-level",
+            "warning",
+        ]
         env = {**os.environ, "STEAKHOUSE_ADMIN_TOKEN": self.admin, "PYTHONUNBUFFERED": "1"}
         self.log = self.workdir / "server.log"
         with self.log.open("wb") as log:
@@ -196,8 +210,12 @@ async def play_all(bots: list[ModelParticipant]) -> list[TrialReport]:
 
 
 def events(base: str, admin: str, trial_id: str) -> list[dict[str, Any]]:
-    r = httpx.get(f"{base}/api/admin/trials/{trial_id}/events", params={"limit": 10_000},
-                  headers={"Authorization": f"Bearer {admin}"}, timeout=60)
+    r = httpx.get(
+        f"{base}/api/admin/trials/{trial_id}/events",
+        params={"limit": 10_000},
+        headers={"Authorization": f"Bearer {admin}"},
+        timeout=60,
+    )
     r.raise_for_status()
     return [e["payload"] for e in r.json()["events"]]
 
@@ -205,6 +223,7 @@ def events(base: str, admin: str, trial_id: str) -> list[dict[str, Any]]:
 def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
     server = Server(studies, args.database_url, args.hz)
     try:
+
         async def main() -> tuple[list[TrialReport], float, float]:
             sem = asyncio.Semaphore(16)
             bots = await asyncio.gather(*(enrol(server.base, i, sem) for i in range(n)))
@@ -299,6 +318,7 @@ def main() -> int:
     (studies / "bench.toml").write_text(study_toml(args.planner, parse_params(args.param), args.hz, args.ticks))
     print(f"planner {args.planner}, {args.hz} Hz, {args.ticks} ticks per trial, {os.cpu_count()} CPUs", flush=True)
     results: dict[int, Result] = {}
+
     def measure(n: int) -> Result:
         """`--repeat` runs at N; the one with the median p99 lateness stands for N (the machine
         is shared, so single runs scatter)."""
@@ -324,8 +344,11 @@ def main() -> int:
             n = (lo + hi) // 2
             results[n] = measure(n)
             lo, hi = (n, hi) if results[n].ok else (lo, n)
-        print(f"largest N with p99 lateness < {LATENESS_TARGET_MS:.0f} ms: {lo or 'none'}"
-              + ("" if hi is not None else f" (search stopped at --max-n {args.max_n})"), flush=True)
+        print(
+            f"largest N with p99 lateness < {LATENESS_TARGET_MS:.0f} ms: {lo or 'none'}"
+            + ("" if hi is not None else f" (search stopped at --max-n {args.max_n})"),
+            flush=True,
+        )
     if args.repeat > 1:
         print("median runs:")
         for n in sorted(results):

@@ -229,8 +229,9 @@ def main() -> int:
     parser.add_argument("--hz", type=float, default=5.0)
     parser.add_argument("--planner", default="greedy")
     parser.add_argument("--setups", type=int, nargs="+", default=[1, 3], help="instance counts to run")
-    parser.add_argument("--pg-url", default=os.environ.get(
-        "STEAKHOUSE_TEST_PG_URL", "postgresql+psycopg://root@127.0.0.1:5432/test"))
+    parser.add_argument(
+        "--pg-url", default=os.environ.get("STEAKHOUSE_TEST_PG_URL", "postgresql+psycopg://root@127.0.0.1:5432/test")
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     results = []

@@ -16,9 +16,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-PG_URL = os.environ.get(
-    "STEAKHOUSE_TEST_PG_URL", "postgresql+psycopg://root@127.0.0.1:5432/test"
-)
+PG_URL = os.environ.get("STEAKHOUSE_TEST_PG_URL", "postgresql+psycopg://root@127.0.0.1:5432/test")
 
 
 def _pg_admin_connect():

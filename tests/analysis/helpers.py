@@ -79,9 +79,7 @@ def trials_frame(n_subjects: int = 6, seed: int = 7, repeats: int = 1):
                             "planner": planner,
                             "layout": layout,
                             "kb_gap_mean": round(gap + rng.normal(0, 0.3), 4),
-                            "interruptions": int(
-                                max(0, 5 + (3 if layout == "u_shaped_1" else 0) + rng.normal(0, 2))
-                            ),
+                            "interruptions": int(max(0, 5 + (3 if layout == "u_shaped_1" else 0) + rng.normal(0, 2))),
                         }
                     )
                     position += 1

@@ -18,17 +18,15 @@ REL = 1e-8
 
 def pingouin_table(frame: pd.DataFrame, within: list[str], subject: str, dv: str):
     within_arg = within if len(within) > 1 else within[0]
-    ng2 = pg.rm_anova(data=frame, dv=dv, within=within_arg, subject=subject, detailed=True,
-                      correction=True)
-    np2 = pg.rm_anova(data=frame, dv=dv, within=within_arg, subject=subject, detailed=True,
-                      correction=True, effsize="np2")
+    ng2 = pg.rm_anova(data=frame, dv=dv, within=within_arg, subject=subject, detailed=True, correction=True)
+    np2 = pg.rm_anova(
+        data=frame, dv=dv, within=within_arg, subject=subject, detailed=True, correction=True, effsize="np2"
+    )
     return ng2, np2
 
 
 def compare(frame: pd.DataFrame, within: list[str], subject: str, dv: str, drop: bool) -> None:
-    ours = analyze(
-        frame, AnalysisSpec(dvs=[dv], within=within, subject=subject, drop_incomplete=drop)
-    )[dv].effects
+    ours = analyze(frame, AnalysisSpec(dvs=[dv], within=within, subject=subject, drop_incomplete=drop))[dv].effects
     ng2, np2 = pingouin_table(frame, within, subject, dv)
     ng2 = ng2[ng2["Source"] != "Error"].reset_index(drop=True)
     np2 = np2[np2["Source"] != "Error"].reset_index(drop=True)
@@ -71,9 +69,8 @@ def test_matches_pingouin_on_its_rm_anova_dataset_with_missing_values() -> None:
     assert data["DesireToKill"].isna().sum() == 5
     within = ["Disgustingness", "Frighteningness"]
     compare(data, within, "Subject", "DesireToKill", drop=True)
-    result = analyze(
-        data, AnalysisSpec(dvs=["DesireToKill"], within=within, subject="Subject",
-                           drop_incomplete=True)
-    )["DesireToKill"]
+    result = analyze(data, AnalysisSpec(dvs=["DesireToKill"], within=within, subject="Subject", drop_incomplete=True))[
+        "DesireToKill"
+    ]
     assert result.n_subjects == 93 - 5
     assert {d.subject for d in result.dropped_subjects} == {"2", "10", "42", "64", "80"}

@@ -23,17 +23,14 @@ def test_repeated_rows_are_averaged_and_reported() -> None:
     data = trials_frame(repeats=2)
     result = analyze(data, SPEC)["kb_gap_mean"]
     main = data[data["practice"] == "false"]
-    means = main.groupby(["participant_id", "planner", "layout"], as_index=False)[
-        "kb_gap_mean"
-    ].mean()
+    means = main.groupby(["participant_id", "planner", "layout"], as_index=False)["kb_gap_mean"].mean()
     by_hand = analyze(means, SPEC)["kb_gap_mean"]
     assert result.averaged and not by_hand.averaged
     assert result.max_rows_per_cell == 2 and result.rows_used == len(main)
     for name, effect in result.effects.items():
         assert pytest.approx(by_hand.effects[name].F, rel=1e-12) == effect.F
     assert any(
-        note.startswith(f"Repeated rows averaged: {len(main)} rows became {len(means)}")
-        for note in result.notes
+        note.startswith(f"Repeated rows averaged: {len(main)} rows became {len(means)}") for note in result.notes
     )
 
 
@@ -65,9 +62,7 @@ def test_unreadable_practice_flag_is_an_error() -> None:
 
 def test_missing_cell_is_refused_naming_the_subject_and_cell() -> None:
     data = trials_frame()
-    gone = (data["participant_id"] == "P004") & (data["planner"] == "baseline") & (
-        data["layout"] == "u_shaped_1"
-    )
+    gone = (data["participant_id"] == "P004") & (data["planner"] == "baseline") & (data["layout"] == "u_shaped_1")
     with pytest.raises(IncompleteDataError) as caught:
         analyze(data[~gone], SPEC)
     message = str(caught.value)
@@ -99,9 +94,7 @@ def test_nan_makes_the_cell_missing_even_beside_a_valid_row() -> None:
 def test_other_dvs_keep_subjects_that_only_one_dv_lacks() -> None:
     data = trials_frame()
     data.loc[4, "kb_gap_mean"] = np.nan  # P001's last main trial (row 0 is its practice)
-    spec = AnalysisSpec(
-        dvs=["kb_gap_mean", "interruptions"], within=["planner", "layout"], drop_incomplete=True
-    )
+    spec = AnalysisSpec(dvs=["kb_gap_mean", "interruptions"], within=["planner", "layout"], drop_incomplete=True)
     results = analyze(data, spec)
     assert results["kb_gap_mean"].n_subjects == 5
     assert results["interruptions"].n_subjects == 6

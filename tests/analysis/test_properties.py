@@ -18,17 +18,13 @@ SCALE_FREE = ("df1", "df2", "F", "p", "eps_gg", "p_gg", "np2")
 
 
 def result_of(frame: pd.DataFrame) -> DvAnalysis:
-    return analyze(frame, AnalysisSpec(dvs=["y"], within=factors_of(frame), subject="subject"))[
-        "y"
-    ]
+    return analyze(frame, AnalysisSpec(dvs=["y"], within=factors_of(frame), subject="subject"))["y"]
 
 
 def well_conditioned(result: DvAnalysis) -> bool:
     """Every effect has an error term clearly above rounding noise, so ratios are stable."""
     total = sum(e.SS + e.SS_error for e in result.effects.values())
-    return total > 0 and all(
-        e.F is not None and e.SS_error > 1e-6 * total for e in result.effects.values()
-    )
+    return total > 0 and all(e.F is not None and e.SS_error > 1e-6 * total for e in result.effects.values())
 
 
 def same(a: float | None, b: float | None, rel: float = 1e-7) -> bool:
@@ -52,8 +48,7 @@ def test_subject_labels_and_row_order_do_not_matter(frame: pd.DataFrame, seed: i
     assume(well_conditioned(base))
     rng = np.random.default_rng(seed)
     subjects = frame["subject"].unique()
-    relabel = dict(zip(subjects, rng.permutation([f"z{i}" for i in range(len(subjects))]),
-                       strict=True))
+    relabel = dict(zip(subjects, rng.permutation([f"z{i}" for i in range(len(subjects))]), strict=True))
     shuffled = frame.assign(subject=frame["subject"].map(relabel)).sample(
         frac=1.0, random_state=np.random.RandomState(seed % 2**32)
     )
@@ -64,11 +59,8 @@ def test_subject_labels_and_row_order_do_not_matter(frame: pd.DataFrame, seed: i
 
 
 @SETTINGS
-@given(frame=designs(max_factors=3), offsets=st.lists(st.integers(-10**4, 10**4), min_size=8,
-                                                      max_size=8))
-def test_a_constant_per_subject_changes_no_within_effect(
-    frame: pd.DataFrame, offsets: list[float]
-) -> None:
+@given(frame=designs(max_factors=3), offsets=st.lists(st.integers(-(10**4), 10**4), min_size=8, max_size=8))
+def test_a_constant_per_subject_changes_no_within_effect(frame: pd.DataFrame, offsets: list[float]) -> None:
     base = result_of(frame)
     assume(well_conditioned(base))
     shift = dict(zip(sorted(frame["subject"].unique()), offsets, strict=False))
@@ -81,9 +73,7 @@ def test_a_constant_per_subject_changes_no_within_effect(
 
 @SETTINGS
 @given(frame=designs(), scale=st.floats(0.01, 100), shift=st.floats(-1e3, 1e3))
-def test_a_positive_linear_change_of_units_scales_only_ss(
-    frame: pd.DataFrame, scale: float, shift: float
-) -> None:
+def test_a_positive_linear_change_of_units_scales_only_ss(frame: pd.DataFrame, scale: float, shift: float) -> None:
     base = result_of(frame)
     assume(well_conditioned(base))
     changed = result_of(frame.assign(y=frame["y"] * scale + shift))
@@ -94,9 +84,7 @@ def test_a_positive_linear_change_of_units_scales_only_ss(
 
 @SETTINGS
 @given(frame=designs(), copies=st.integers(2, 3))
-def test_identical_repeated_rows_average_to_the_same_analysis(
-    frame: pd.DataFrame, copies: int
-) -> None:
+def test_identical_repeated_rows_average_to_the_same_analysis(frame: pd.DataFrame, copies: int) -> None:
     base = result_of(frame)
     assume(well_conditioned(base))
     repeated = result_of(pd.concat([frame] * copies, ignore_index=True))

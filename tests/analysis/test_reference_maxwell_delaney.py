@@ -89,9 +89,7 @@ def test_every_published_value_matches(md_csv: Path, md_expected: dict) -> None:
 
 
 def test_cli_json_matches_the_same_values(md_csv: Path, md_expected: dict) -> None:
-    out = run_cli_json(
-        "analyze", md_csv, "--dv", "value", "--within", "factorA", "factorB", "--subject", "subject"
-    )
+    out = run_cli_json("analyze", md_csv, "--dv", "value", "--within", "factorA", "factorB", "--subject", "subject")
     assert list(out) == ["value"]
     check_against(out["value"], md_expected)
 

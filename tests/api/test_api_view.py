@@ -87,9 +87,7 @@ def test_between_view_gives_each_participant_one_view_alternating(between_server
         assert Counter(views) == {"top_down": 2, "first_person": 2}
         assert views[0] != views[1]
 
-        export = http.get(
-            "/api/admin/studies/between_view/export/trials.csv", headers=between_server.admin_headers
-        )
+        export = http.get("/api/admin/studies/between_view/export/trials.csv", headers=between_server.admin_headers)
         assert export.status_code == 200
         rows = list(csv.DictReader(io.StringIO(export.text)))
         assert len(rows) == 4 * 3

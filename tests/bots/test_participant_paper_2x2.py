@@ -25,8 +25,17 @@ from tests.utils.server import REPO, LiveServer, live_server
 
 PAPER = load_study(REPO / "studies" / "paper_2x2.toml")
 METRICS = (
-    "timesteps", "completed", "interruptions", "subtask_changes", "kb_gap_mean", "kb_gap_max",
-    "robot_in_fov_ticks", "planner_ms_p50", "planner_ms_p95", "deadline_misses", "lateness_ms_p99",
+    "timesteps",
+    "completed",
+    "interruptions",
+    "subtask_changes",
+    "kb_gap_mean",
+    "kb_gap_max",
+    "robot_in_fov_ticks",
+    "planner_ms_p50",
+    "planner_ms_p95",
+    "deadline_misses",
+    "lateness_ms_p99",
 )
 
 

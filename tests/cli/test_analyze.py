@@ -40,9 +40,7 @@ def test_json_contract(trials_csv: Path) -> None:
     assert out["kb_gap_mean"]["effects"]["planner"]["p"] < 0.001
 
 
-def test_subject_defaults_to_participant_id_and_can_be_renamed(
-    trials_csv: Path, tmp_path: Path
-) -> None:
+def test_subject_defaults_to_participant_id_and_can_be_renamed(trials_csv: Path, tmp_path: Path) -> None:
     renamed = tmp_path / "renamed.csv"
     renamed.write_text(trials_csv.read_text().replace("participant_id", "who", 1))
     default = run_cli_json("analyze", trials_csv, *ARGS)
@@ -56,11 +54,7 @@ def test_subject_defaults_to_participant_id_and_can_be_renamed(
 def test_missing_cell_is_refused_naming_the_subjects(trials_csv: Path, tmp_path: Path) -> None:
     lines = trials_csv.read_text().splitlines()
     # Drop P003's and P006's first main trial (baseline on island_1).
-    kept = [
-        line
-        for line in lines
-        if not (line.startswith(("P003,1,", "P006,1,")))
-    ]
+    kept = [line for line in lines if not (line.startswith(("P003,1,", "P006,1,")))]
     assert len(kept) == len(lines) - 2
     holes = tmp_path / "holes.csv"
     holes.write_text("\n".join(kept) + "\n")
@@ -89,7 +83,13 @@ def test_an_empty_dv_cell_is_a_missing_cell(tmp_path: Path) -> None:
     assert proc.returncode == 1
     assert "P002 [planner=baseline, layout=u_shaped_1 (NaN)]" in proc.stderr
     out = run_cli_json(
-        "analyze", path, "--dv", "kb_gap_mean", "--within", "planner", "layout",
+        "analyze",
+        path,
+        "--dv",
+        "kb_gap_mean",
+        "--within",
+        "planner",
+        "layout",
         "--drop-incomplete",
     )
     assert out["kb_gap_mean"]["n_subjects"] == 4

@@ -43,14 +43,32 @@ def quick_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _pilot(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "steakhouse.cli.main", "pilot", *args],
-        capture_output=True, text=True, timeout=600, check=False,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
     )
 
 
 def test_pilot_plays_exports_and_reports(quick_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    done = _pilot("--study", "quick", "--n", "3", "--seed", "7", "--out", str(out), "--json",
-                  "--studies-dir", str(quick_dir), "--tick-hz", "30", "--concurrency", "3")
+    done = _pilot(
+        "--study",
+        "quick",
+        "--n",
+        "3",
+        "--seed",
+        "7",
+        "--out",
+        str(out),
+        "--json",
+        "--studies-dir",
+        str(quick_dir),
+        "--tick-hz",
+        "30",
+        "--concurrency",
+        "3",
+    )
     assert done.returncode == 0, done.stderr
     body = json.loads(done.stdout)
     assert body["n"] == 3 and body["seed"] == 7
@@ -59,8 +77,15 @@ def test_pilot_plays_exports_and_reports(quick_dir: Path, tmp_path: Path) -> Non
         assert result["n_subjects"] == 3
         assert set(result["effects"]) == {"planner", "layout", "planner:layout"}
         assert "Simulated pilot" in result["notes"][0]
-    for name in ("trials.csv", "events.csv", "questionnaires.csv", "participants.csv", "codebook.md",
-                 "report.md", "report.html"):
+    for name in (
+        "trials.csv",
+        "events.csv",
+        "questionnaires.csv",
+        "participants.csv",
+        "codebook.md",
+        "report.md",
+        "report.html",
+    ):
         assert (out / name).is_file(), name
     assert list(out.glob("*_interaction.png"))
     report = (out / "report.md").read_text(encoding="utf-8")

@@ -50,8 +50,13 @@ def test_make_rng_is_a_pure_function_of_seed_stream_and_tick() -> None:
         return make_rng(seed, stream, tick).random(4).tolist()
 
     assert draws(7, "human", 12) == draws(7, "human", 12)
-    others = [draws(8, "human", 12), draws(7, "robot", 12), draws(7, "human", 13), draws(7, "episode", 12),
-              draws(7, "participant", 12)]
+    others = [
+        draws(8, "human", 12),
+        draws(7, "robot", 12),
+        draws(7, "human", 13),
+        draws(7, "episode", 12),
+        draws(7, "participant", 12),
+    ]
     assert all(o != draws(7, "human", 12) for o in others)
     assert set(STREAMS) == {"human", "robot", "episode", "participant"}
     with pytest.raises(ValueError, match="seed must be non-negative"):

@@ -101,7 +101,9 @@ def test_the_server_sends_start_timings_and_truth_as_the_engine_computes_them(e2
     assert trial["start"]["state"] == start.to_dict()
     assert trial["start"]["truth"] == trial["start"]["kb"] == world_dict(layout, start)
     assert trial["start"]["timings"] == {
-        "cook_time": layout.cook_time, "chop_time": layout.chop_time, "wash_time": layout.wash_time
+        "cook_time": layout.cook_time,
+        "chop_time": layout.chop_time,
+        "wash_time": layout.wash_time,
     }
     events = _admin(e2e_server, f"/api/admin/trials/{trial_id}/events?limit=10000")["events"]
     assert len(events) >= 10

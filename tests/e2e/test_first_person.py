@@ -135,9 +135,7 @@ def _check_record(record: list[dict[str, Any]]) -> tuple[int, int]:
     return with_robot, without_robot
 
 
-def test_participant_plays_first_person_to_the_questionnaire(
-    fp_server: LiveServer, gl_page: Page, shots: Path
-) -> None:
+def test_participant_plays_first_person_to_the_questionnaire(fp_server: LiveServer, gl_page: Page, shots: Path) -> None:
     page, server = gl_page, fp_server
     page.goto(f"{server.base_url}/study/e2efp?participant=fp-{secrets.token_hex(4)}")
     page.get_by_test_id("consent-accept").click()
@@ -284,13 +282,23 @@ def test_view_draws_the_scene_and_remembers_only_when_asked(
     result = gl_page.evaluate(VIEW_JS, remember)
     first, second = result["out"]
     key = lambda d: (d["kind"], d["name"], tuple(d["pos"]), d["remembered"])  # noqa: E731
-    assert sorted(map(key, first)) == sorted([
-        ("tile", "counter", (2, 0), False), ("object", "meat", (2, 0), False), ("tile", "floor", (2, 1), False),
-        ("tile", "floor", (1, 1), False), ("robot", "robot", (1, 1), False), ("held", "plate", (1, 1), False),
+    assert sorted(map(key, first)) == sorted(
+        [
+            ("tile", "counter", (2, 0), False),
+            ("object", "meat", (2, 0), False),
+            ("tile", "floor", (2, 1), False),
+            ("tile", "floor", (1, 1), False),
+            ("robot", "robot", (1, 1), False),
+            ("held", "plate", (1, 1), False),
+            ("held", "onion", (2, 1), False),
+        ]
+    )
+    now = [
+        ("tile", "floor", (3, 1), False),
+        ("tile", "serving", (4, 1), False),
+        ("tile", "floor", (2, 1), False),
         ("held", "onion", (2, 1), False),
-    ])
-    now = [("tile", "floor", (3, 1), False), ("tile", "serving", (4, 1), False), ("tile", "floor", (2, 1), False),
-           ("held", "onion", (2, 1), False)]
+    ]
     remembered = [("tile", "counter", (2, 0), True), ("object", "meat", (2, 0), True), ("tile", "floor", (1, 1), True)]
     assert sorted(map(key, second)) == sorted(now + (remembered if remember else []))
     assert result["eyes"]["pos"] == [2, 1] and result["eyes"]["hfov"] == 90

@@ -69,7 +69,7 @@ def test_other_kinds() -> None:
 
 def test_chunks_are_bounded_and_parse_back_to_the_rows() -> None:
     columns = [Column("id", "integer", ""), Column("text", "text", "")]
-    rows = [{"id": i, "text": f"line {i}, \"q\"\nnext"} for i in range(CHUNK_ROWS * 2 + 7)]
+    rows = [{"id": i, "text": f'line {i}, "q"\nnext'} for i in range(CHUNK_ROWS * 2 + 7)]
     chunks = list(csv_chunks(columns, iter(rows)))
     assert len(chunks) == 3
     parsed = list(csv.DictReader(io.StringIO("".join(chunks))))

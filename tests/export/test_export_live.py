@@ -60,7 +60,7 @@ required = true
 code = "LIVEXP-OK"
 """
 N_BOTS = 4
-HOSTILE_PID = "=HYPERLINK(\"http://evil\",\"click\")"
+HOSTILE_PID = '=HYPERLINK("http://evil","click")'
 ANALYZE = ("--dv", "kb_gap_mean", "--dv", "interruptions", "--within", "planner", "layout")
 
 
@@ -74,7 +74,9 @@ class Played:
 def cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "steakhouse.cli.main", *map(str, args)],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
 
 
@@ -119,9 +121,7 @@ def test_routes_need_the_admin_token_and_a_real_study(played: Played) -> None:
 @pytest.mark.parametrize("name", ["trials", "events", "questionnaires", "participants"])
 def test_http_downloads_equal_the_cli_export(played: Played, name: str) -> None:
     with played.server.client() as http:
-        response = http.get(
-            f"/api/admin/studies/livexp/export/{name}.csv", headers=played.server.admin_headers
-        )
+        response = http.get(f"/api/admin/studies/livexp/export/{name}.csv", headers=played.server.admin_headers)
     assert response.status_code == 200
     assert response.headers["content-type"] == "text/csv; charset=utf-8"
     assert response.headers["cache-control"] == "no-store"
@@ -131,9 +131,7 @@ def test_http_downloads_equal_the_cli_export(played: Played, name: str) -> None:
 
 def test_codebook_route_documents_the_downloaded_columns(played: Played) -> None:
     with played.server.client() as http:
-        response = http.get(
-            "/api/admin/studies/livexp/export/codebook.md", headers=played.server.admin_headers
-        )
+        response = http.get("/api/admin/studies/livexp/export/codebook.md", headers=played.server.admin_headers)
     assert response.status_code == 200 and response.headers["content-type"].startswith("text/markdown")
     for name in ("trials", "events", "questionnaires", "participants"):
         header = (played.out / f"{name}.csv").read_text(encoding="utf-8").splitlines()[0]
@@ -152,7 +150,8 @@ def test_game_loop_metrics_recompute_from_events_csv(played: Played) -> None:
         recomputed = trial_metrics(events[trial["trial_id"]])
         for column in METRIC_COLUMNS:
             assert trial[column.name] == format_cell(column, recomputed[column.name]), (
-                trial["trial_id"], column.name,
+                trial["trial_id"],
+                column.name,
             )
         assert int(trial["timesteps"]) == len(events[trial["trial_id"]]) > 0
     answers = rows((played.out / "questionnaires.csv").read_text(encoding="utf-8"))
@@ -167,21 +166,20 @@ def test_hostile_recruitment_id_is_neutralised(played: Played) -> None:
 
 
 def test_trials_csv_round_trips_through_analyze_and_matches_the_dashboard(
-    played: Played, tmp_path: Path,
+    played: Played,
+    tmp_path: Path,
 ) -> None:
     trials_csv = played.out / "trials.csv"
     refused = cli("analyze", trials_csv, *ANALYZE)
     # The enrolled-but-idle participant has no measured cell: refused, by name.
     assert refused.returncode == 1
     assert played.hostile_participant in refused.stderr
-    proc = cli("analyze", trials_csv, *ANALYZE, "--drop-incomplete", "--json",
-               "--report", tmp_path / "report")
+    proc = cli("analyze", trials_csv, *ANALYZE, "--drop-incomplete", "--json", "--report", tmp_path / "report")
     assert proc.returncode == 0, proc.stderr
     from_csv = json.loads(proc.stdout)
     assert from_csv["kb_gap_mean"]["n_subjects"] == N_BOTS
     assert "Practice rows excluded" in " ".join(from_csv["kb_gap_mean"]["notes"])
-    for name in ("report.md", "report.html", "kb_gap_mean_interaction.png",
-                 "interruptions_interaction.png"):
+    for name in ("report.md", "report.html", "kb_gap_mean_interaction.png", "interruptions_interaction.png"):
         assert (tmp_path / "report" / name).stat().st_size > 0
 
     with played.server.client() as http:

@@ -21,25 +21,68 @@ from steakhouse.store.export_columns import METRIC_COLUMNS, Column
 from tests.utils.factories import HOSTILE, SLUG, UNICODE_TEXT, SeededStudy, add_events, seed_study
 
 TRIALS_FIXED_HEADER = [
-    "study", "participant_id", "external_key", "ext_PROLIFIC_PID", "ext_SESSION_ID",
-    "ext_STUDY_ID", "order_index", "participant_status", "participant_excluded", "trial_id",
-    "position", "practice", "planner", "layout", "seed", "status",
-    "started_at", "ended_at", "duration_s", "completed", "end_reason", "timesteps", "delivered",
-    "orders_left", "interruptions", "interruption_rate", "redundant_actions", "actions",
-    "human_actions", "robot_actions", "subtask_picks", "subtask_changes", "kb_gap_mean",
-    "kb_gap_max", "robot_in_fov_ticks", "robot_in_fov_fraction", "planner_ms_p50",
-    "planner_ms_p95", "deadline_misses", "lateness_ms_p50", "lateness_ms_p99", "lateness_ms_max",
-    "pauses", "paused_s", "q_tlx_mental", "q_tlx_physical", "q_tlx_temporal",
-    "q_tlx_performance", "q_tlx_effort", "q_tlx_frustration", "q_comments", "q_tlx_raw",
+    "study",
+    "participant_id",
+    "external_key",
+    "ext_PROLIFIC_PID",
+    "ext_SESSION_ID",
+    "ext_STUDY_ID",
+    "order_index",
+    "participant_status",
+    "participant_excluded",
+    "trial_id",
+    "position",
+    "practice",
+    "planner",
+    "layout",
+    "seed",
+    "status",
+    "started_at",
+    "ended_at",
+    "duration_s",
+    "completed",
+    "end_reason",
+    "timesteps",
+    "delivered",
+    "orders_left",
+    "interruptions",
+    "interruption_rate",
+    "redundant_actions",
+    "actions",
+    "human_actions",
+    "robot_actions",
+    "subtask_picks",
+    "subtask_changes",
+    "kb_gap_mean",
+    "kb_gap_max",
+    "robot_in_fov_ticks",
+    "robot_in_fov_fraction",
+    "planner_ms_p50",
+    "planner_ms_p95",
+    "deadline_misses",
+    "lateness_ms_p50",
+    "lateness_ms_p99",
+    "lateness_ms_max",
+    "pauses",
+    "paused_s",
+    "q_tlx_mental",
+    "q_tlx_physical",
+    "q_tlx_temporal",
+    "q_tlx_performance",
+    "q_tlx_effort",
+    "q_tlx_frustration",
+    "q_comments",
+    "q_tlx_raw",
     "view",
 ]
 
 
 def export(url: str, out: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "steakhouse.cli.main", "export", SLUG, "--out", str(out),
-         "--database-url", url],
-        capture_output=True, text=True, timeout=300,
+        [sys.executable, "-m", "steakhouse.cli.main", "export", SLUG, "--out", str(out), "--database-url", url],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
 
 
@@ -74,7 +117,11 @@ def exported(migrated_url: str, tmp_path: Path) -> tuple[SeededStudy, Path, str]
 def test_files_headers_and_row_counts(exported: tuple[SeededStudy, Path, str]) -> None:
     seeded, out, url = exported
     assert sorted(p.name for p in out.iterdir()) == [
-        "codebook.md", "events.csv", "participants.csv", "questionnaires.csv", "trials.csv",
+        "codebook.md",
+        "events.csv",
+        "participants.csv",
+        "questionnaires.csv",
+        "trials.csv",
     ]
     header, trials = read(out / "trials.csv")
     assert header == TRIALS_FIXED_HEADER  # stable order: new columns only ever appended
@@ -107,7 +154,8 @@ def test_metrics_are_recomputable_from_events_csv_alone(
         recomputed = trial_metrics(by_trial[trial["trial_id"]])
         for column in METRIC_COLUMNS:
             assert trial[column.name] == format_cell(column, recomputed[column.name]), (
-                trial["trial_id"], column.name,
+                trial["trial_id"],
+                column.name,
             )
         checked += 1
     assert checked == 19
@@ -149,13 +197,17 @@ def test_trials_csv_is_what_the_analysis_needs(exported: tuple[SeededStudy, Path
     _, trials = read(out / "trials.csv")
     main = [t for t in trials if t["practice"] == "false"]
     assert {(t["planner"], t["layout"]) for t in main} == {
-        ("greedy", "island_1"), ("greedy", "u_shaped_1"),
-        ("fov_aware", "island_1"), ("fov_aware", "u_shaped_1"),
+        ("greedy", "island_1"),
+        ("greedy", "u_shaped_1"),
+        ("fov_aware", "island_1"),
+        ("fov_aware", "u_shaped_1"),
     }
     done = [t for t in main if t["status"] == "done"]
     for trial in done:
-        tlx = [float(trial[f"q_tlx_{k}"]) for k in
-               ("mental", "physical", "temporal", "performance", "effort", "frustration")]
+        tlx = [
+            float(trial[f"q_tlx_{k}"])
+            for k in ("mental", "physical", "temporal", "performance", "effort", "frustration")
+        ]
         assert float(trial["q_tlx_raw"]) == pytest.approx(sum(tlx) / 6)
         assert float(trial["duration_s"]) >= 0
     pending = [t for t in trials if t["status"] == "pending"]
@@ -183,16 +235,38 @@ def test_codebook_describes_every_column_of_every_file(
 def test_unknown_study_and_missing_database(migrated_url: str, tmp_path: Path) -> None:
     seed_study(migrated_url, n_participants=2)
     proc = subprocess.run(
-        [sys.executable, "-m", "steakhouse.cli.main", "export", "nope", "--out",
-         str(tmp_path / "o"), "--database-url", migrated_url],
-        capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "export",
+            "nope",
+            "--out",
+            str(tmp_path / "o"),
+            "--database-url",
+            migrated_url,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 1 and "no study 'nope' (studies: exptest)" in proc.stderr
     missing = tmp_path / "absent" / "steakhouse.db"
     proc = subprocess.run(
-        [sys.executable, "-m", "steakhouse.cli.main", "export", SLUG, "--out",
-         str(tmp_path / "o"), "--database-url", f"sqlite:///{missing}"],
-        capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "export",
+            SLUG,
+            "--out",
+            str(tmp_path / "o"),
+            "--database-url",
+            f"sqlite:///{missing}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 1 and "no database at" in proc.stderr
     assert not missing.exists()
@@ -210,7 +284,9 @@ sys.exit(code)
 def _export_peak_rss_mb(url: str, out: Path) -> float:
     proc = subprocess.run(
         [sys.executable, "-c", RSS_PROBE, "export", SLUG, "--out", str(out), "--database-url", url],
-        capture_output=True, text=True, timeout=600,
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
     (line,) = [x for x in proc.stdout.splitlines() if x.startswith("maxrss_kb")]
@@ -218,7 +294,8 @@ def _export_peak_rss_mb(url: str, out: Path) -> float:
 
 
 def test_events_export_memory_does_not_grow_with_the_number_of_events(
-    migrated_url: str, tmp_path: Path,
+    migrated_url: str,
+    tmp_path: Path,
 ) -> None:
     seeded = seed_study(migrated_url, n_participants=1, ticks=10, unfinished_last=False)
     trial = next(iter(seeded.trials))
@@ -236,15 +313,26 @@ def test_exported_trials_round_trip_through_analyze(
     exported: tuple[SeededStudy, Path, str],
 ) -> None:
     seeded, out, _ = exported
-    args = [sys.executable, "-m", "steakhouse.cli.main", "analyze", str(out / "trials.csv"),
-            "--dv", "kb_gap_mean", "--dv", "q_tlx_raw", "--within", "planner", "layout"]
+    args = [
+        sys.executable,
+        "-m",
+        "steakhouse.cli.main",
+        "analyze",
+        str(out / "trials.csv"),
+        "--dv",
+        "kb_gap_mean",
+        "--dv",
+        "q_tlx_raw",
+        "--within",
+        "planner",
+        "layout",
+    ]
     refused = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert refused.returncode == 1
     # The participant with a pending trial is named; the excluded one is not even considered.
     assert f"{seeded.participants[-1]} [planner=fov_aware, layout=u_shaped_1 (NaN)]" in refused.stderr
     assert seeded.participants[1] not in refused.stderr
-    proc = subprocess.run([*args, "--drop-incomplete", "--json"], capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run([*args, "--drop-incomplete", "--json"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
     assert {dv: r["n_subjects"] for dv, r in result.items()} == {"kb_gap_mean": 2, "q_tlx_raw": 2}

@@ -82,7 +82,7 @@ def _check_stored(url: str, played: Played) -> list[int]:
     assert [t for t, _ in rows] == list(range(len(rows))), played.pid
     epochs = [e for _, e in rows]
     assert None not in epochs and epochs == sorted(epochs), (played.pid, epochs)
-    (status, last_tick), = _query(url, "SELECT status, last_tick FROM trials WHERE id = :t", t=played.trial_id)
+    ((status, last_tick),) = _query(url, "SELECT status, last_tick FROM trials WHERE id = :t", t=played.trial_id)
     assert status == "done" and last_tick == len(rows), (played.pid, status, last_tick, len(rows))
     return sorted(set(epochs))
 
@@ -155,7 +155,7 @@ def _frozen_owner(url: str, studies: Path, tmp_path: Path) -> None:
     before = {e for t, e in rows if t < taken_at}
     after = {e for t, e in rows if t >= taken_at}
     assert len(before) == 1 and len(after) == 1 and max(before) < min(after)
-    (status,), = _query(url, "SELECT status FROM trials WHERE id = :t", t=trial_id)
+    ((status,),) = _query(url, "SELECT status FROM trials WHERE id = :t", t=trial_id)
     assert status == "done"
 
 

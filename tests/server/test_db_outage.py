@@ -73,7 +73,7 @@ def test_a_database_outage_mid_trial_loses_no_tick(tmp_path: Path) -> None:
         try:
             with engine.connect() as conn:
                 ticks = [r.tick for r in conn.execute(sa.text("SELECT tick FROM events ORDER BY tick"))]
-                (trial_status, last_tick), = conn.execute(sa.text("SELECT status, last_tick FROM trials"))
+                ((trial_status, last_tick),) = conn.execute(sa.text("SELECT status, last_tick FROM trials"))
         finally:
             engine.dispose()
         assert ticks == list(range(record.end["tick"])) and last_tick == record.end["tick"]

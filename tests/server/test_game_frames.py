@@ -84,9 +84,7 @@ def test_frame_has_the_contract_fields() -> None:
 def test_admin_frame_has_the_full_state() -> None:
     k = kitchen(resolve_layout("island_1"))
     runner = TrialRunner(k, seed=3, max_ticks=10)
-    frame = runner.admin_frame(
-        trial_id="t", status="running", planner="fov_aware", extra={}
-    )
+    frame = runner.admin_frame(trial_id="t", status="running", planner="fov_aware", extra={})
     assert frame["robot"] is not None and frame["planner"] == "fov_aware"
     assert frame["state"] == runner.state.to_dict()
     assert len(frame["grid"]) == k.layout.height

@@ -33,10 +33,24 @@ ROWS = [
     _row(0, human_subtask="pickup_meat", subtask_picked="pickup_meat", kb_gap=1, planner_ms=2.0),
     _row(1, human_subtask="pickup_meat", kb_gap=3, robot_in_fov=True, planner_ms=4.0),
     _row(2, interrupt=True, kb_gap=2, deadline_miss=True, planner_ms=None, lateness_ms=7.0),
-    _row(3, human_subtask="pickup_onion", subtask_picked="pickup_onion", robot_in_fov=True, planner_ms=6.0,
-         pauses=[{"seconds": 2.5}]),
-    _row(4, human_subtask="pickup_meat", subtask_picked="pickup_meat", delivered=2, orders_left=0,
-         end_reason="completed", planner_ms=8.0, lateness_ms=1.5),
+    _row(
+        3,
+        human_subtask="pickup_onion",
+        subtask_picked="pickup_onion",
+        robot_in_fov=True,
+        planner_ms=6.0,
+        pauses=[{"seconds": 2.5}],
+    ),
+    _row(
+        4,
+        human_subtask="pickup_meat",
+        subtask_picked="pickup_meat",
+        delivered=2,
+        orders_left=0,
+        end_reason="completed",
+        planner_ms=8.0,
+        lateness_ms=1.5,
+    ),
 ]
 
 
@@ -55,8 +69,9 @@ def test_metrics_by_hand() -> None:
 
 
 def test_metrics_from_csv_strings_match() -> None:
-    as_csv = [{k: ("" if v is None else json.dumps(v) if isinstance(v, list) else str(v)) for k, v in r.items()}
-              for r in ROWS]
+    as_csv = [
+        {k: ("" if v is None else json.dumps(v) if isinstance(v, list) else str(v)) for k, v in r.items()} for r in ROWS
+    ]
     assert trial_metrics(as_csv) == trial_metrics(ROWS)
 
 

@@ -23,11 +23,16 @@ from steakhouse.server.game.trial_runner import DecisionRequest
 
 GREEDY = PolicySpec.of(layout="practice", layouts_dir=None, fov_degrees=120, kb_delay=3, planner="greedy", params={})
 SLOW = PolicySpec.of(
-    layout="island_1", layouts_dir=None, fov_degrees=120, kb_delay=3, planner="fov_aware",
+    layout="island_1",
+    layouts_dir=None,
+    fov_degrees=120,
+    kb_delay=3,
+    planner="fov_aware",
     params={"n_rollouts": 256, "rollout_depth": 32, "budget_ms": 5000},
 )
-BAD = PolicySpec.of(layout="practice", layouts_dir=None, fov_degrees=120, kb_delay=3, planner="greedy",
-                    params={"speed": 3})
+BAD = PolicySpec.of(
+    layout="practice", layouts_dir=None, fov_degrees=120, kb_delay=3, planner="greedy", params={"speed": 3}
+)
 
 
 def _far() -> float:
@@ -50,8 +55,9 @@ def test_decisions_match_the_policy_run_in_process() -> None:
             for tick in range(40):
                 request = DecisionRequest(tick, state, memory, fresh, events, 7)
                 answer = await pool.submit(GREEDY, request, None, _far())
-                mine = policy.decide(state, policy.initial_memory(state) if fresh else memory, events,
-                                     make_rng(7, "robot", tick))
+                mine = policy.decide(
+                    state, policy.initial_memory(state) if fresh else memory, events, make_rng(7, "robot", tick)
+                )
                 assert answer is not None and (answer.action, answer.memory) == (mine.action, mine.memory)
                 memory, fresh = answer.memory, False
                 state, events = step(kitchen.layout, state, (Action.STAY, answer.action))
@@ -102,8 +108,9 @@ def test_a_dead_worker_fails_its_decision_and_is_replaced() -> None:
 
 
 def test_a_planner_that_raises_fails_only_that_decision() -> None:
-    unknown = PolicySpec.of(layout="practice", layouts_dir=None, fov_degrees=120, kb_delay=3,
-                            planner="no_such_planner", params={})
+    unknown = PolicySpec.of(
+        layout="practice", layouts_dir=None, fov_degrees=120, kb_delay=3, planner="no_such_planner", params={}
+    )
     kitchen = build_kitchen(GREEDY)
     request = DecisionRequest(0, initial_state(kitchen.layout), None, True, (), 1)
 

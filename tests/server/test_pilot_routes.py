@@ -22,9 +22,11 @@ def quick_studies(tmp_path: Path) -> Path:
 
 
 def test_a_pilot_runs_from_the_admin_api(quick_studies: Path, tmp_path: Path) -> None:
-    with fresh_database("sqlite", tmp_path, None) as url, live_server(
-        url, studies_dir=quick_studies, data_dir=tmp_path / "data"
-    ) as server, server.client(headers=server.admin_headers) as http:
+    with (
+        fresh_database("sqlite", tmp_path, None) as url,
+        live_server(url, studies_dir=quick_studies, data_dir=tmp_path / "data") as server,
+        server.client(headers=server.admin_headers) as http,
+    ):
         assert http.post("/api/admin/studies/quick/pilots", json={"n": 1}).status_code == 422
         assert http.post("/api/admin/studies/nope/pilots", json={"n": 2}).status_code == 404
         started = http.post("/api/admin/studies/quick/pilots", json={"n": 2, "seed": 3})

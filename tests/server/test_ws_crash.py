@@ -40,9 +40,7 @@ async def _play(url: str, policy: ModelMind, *, until_tick: int | None = None) -
             await ws.send(json.dumps(choice.message()))
 
 
-def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(
-    fresh_db_url: str, wstest_dir: Path
-) -> None:
+def test_kill_9_mid_trial_then_restart_resumes_from_the_stored_state(fresh_db_url: str, wstest_dir: Path) -> None:
     token = secrets.token_urlsafe(16)
     # One instance name for both lives: the restarted one knows the dead one's leases are its own.
     same = ("--instance-id", "crash-test")

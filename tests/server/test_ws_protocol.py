@@ -256,9 +256,24 @@ def test_the_time_limit_ends_a_trial_and_the_flow_moves_on(ws_server: LiveServer
 
 def test_the_bots_command_plays_participants_to_their_completion_codes(ws_server: LiveServer) -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "steakhouse.cli.main", "bots", "--study", "wstest", "--n", "3",
-         "--base", ws_server.base_url, "--json", "--prefix", _pid()],
-        capture_output=True, text=True, timeout=240,
+        [
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "bots",
+            "--study",
+            "wstest",
+            "--n",
+            "3",
+            "--base",
+            ws_server.base_url,
+            "--json",
+            "--prefix",
+            _pid(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
     )
     assert result.returncode == 0, result.stdout + result.stderr
     reports = json.loads(result.stdout)

@@ -60,8 +60,17 @@ def test_cli_json_has_every_episode() -> None:
 
 
 def test_cli_rejects_bad_param() -> None:
-    cmd = [sys.executable, "-m", "steakhouse.cli.main", "experiment", "paper-table", "--runs", "1",
-           "--param", "n_rolouts=3"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "steakhouse.cli.main",
+        "experiment",
+        "paper-table",
+        "--runs",
+        "1",
+        "--param",
+        "n_rolouts=3",
+    ]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "n_rolouts" in out.stderr
 

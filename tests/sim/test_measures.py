@@ -84,7 +84,17 @@ def test_an_episode_summary_is_its_rows_measures() -> None:
     result = run_episode(k, make_policy("greedy", k, {}), 4, record=True)
     assert result.trajectory is not None
     m, s = trial_measures(result.trajectory), result.summary()
-    for key in ("timesteps", "completed", "robot_actions", "human_actions", "actions", "interruptions",
-                "interruption_rate", "redundant_actions", "kb_gap_mean", "kb_gap_max"):
+    for key in (
+        "timesteps",
+        "completed",
+        "robot_actions",
+        "human_actions",
+        "actions",
+        "interruptions",
+        "interruption_rate",
+        "redundant_actions",
+        "kb_gap_mean",
+        "kb_gap_max",
+    ):
         assert s[key] == m[key], key
     assert s["robot_in_fov"] == m["robot_in_fov_ticks"] and s["human_subtask_changes"] == m["subtask_changes"]

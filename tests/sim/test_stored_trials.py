@@ -22,6 +22,8 @@ from steakhouse.sim.measures import trial_measures
 from steakhouse.sim.replay import replay
 
 FIXTURE = Path(__file__).parent / "fixtures" / "trial_before_tick_core.json"
+
+
 @pytest.fixture(scope="module")
 def recorded() -> dict[str, Any]:
     return json.loads(FIXTURE.read_text(encoding="utf-8"))

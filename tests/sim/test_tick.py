@@ -57,8 +57,11 @@ def test_rows_round_trip_through_json_and_csv_cells() -> None:
     for tick in ticks:
         row = json.loads(json.dumps(tick.to_row()))
         assert Tick.from_row(row, K.knowledge.keys) == tick
-        cells = {k: v if isinstance(v, str) else json.dumps(v) if isinstance(v, dict | list) else str(v)
-                 for k, v in row.items() if v is not None}
+        cells = {
+            k: v if isinstance(v, str) else json.dumps(v) if isinstance(v, dict | list) else str(v)
+            for k, v in row.items()
+            if v is not None
+        }
         assert Tick.from_row(cells, K.knowledge.keys) == tick
 
 

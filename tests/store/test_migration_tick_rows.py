@@ -22,10 +22,25 @@ BEFORE = "0004_screening"
 OWNERS = {"study_id": 1, "study_version_id": 1, "participant_id": "p_old", "trial_id": "t_old"}
 # Metrics whose definition did not change (interruptions did: see the migration).
 UNCHANGED = (
-    "timesteps", "completed", "delivered", "orders_left", "end_reason", "subtask_picks", "subtask_changes",
-    "kb_gap_mean", "kb_gap_max", "robot_in_fov_ticks", "robot_in_fov_fraction", "deadline_misses",
-    "planner_ms_p50", "planner_ms_p95", "lateness_ms_p50", "lateness_ms_p99", "lateness_ms_max",
-    "pauses", "paused_s",
+    "timesteps",
+    "completed",
+    "delivered",
+    "orders_left",
+    "end_reason",
+    "subtask_picks",
+    "subtask_changes",
+    "kb_gap_mean",
+    "kb_gap_max",
+    "robot_in_fov_ticks",
+    "robot_in_fov_fraction",
+    "deadline_misses",
+    "planner_ms_p50",
+    "planner_ms_p95",
+    "lateness_ms_p50",
+    "lateness_ms_p99",
+    "lateness_ms_max",
+    "pauses",
+    "paused_s",
 )
 IDS = {"studies": 1, "study_versions": 1, "participants": "p_old", "trials": "t_old"}
 
@@ -63,10 +78,7 @@ def _store_old_trial(url: str, rows: list[dict[str, Any]]) -> None:
                 return
             conn.execute(
                 meta.tables["events"].insert(),
-                [
-                    {"trial_id": "t_old", "tick": r["tick"], "payload": r, "created_at": stored_at}
-                    for r in rows
-                ],
+                [{"trial_id": "t_old", "tick": r["tick"], "payload": r, "created_at": stored_at} for r in rows],
             )
     finally:
         engine.dispose()
@@ -116,9 +128,10 @@ def test_dropping_planner_effective_keeps_a_substitute_in_the_metrics(empty_db_u
     engine = make_engine(empty_db_url)
     try:
         with engine.begin() as conn:
-            conn.execute(sa.text(
-                "UPDATE trials SET planner = 'fov_aware', planner_effective = 'greedy', metrics = :m"
-            ), {"m": json.dumps({"timesteps": 3})})
+            conn.execute(
+                sa.text("UPDATE trials SET planner = 'fov_aware', planner_effective = 'greedy', metrics = :m"),
+                {"m": json.dumps({"timesteps": 3})},
+            )
         upgrade(empty_db_url)
         with engine.connect() as conn:
             trials = sa.Table("trials", sa.MetaData(), autoload_with=conn)

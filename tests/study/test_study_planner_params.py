@@ -12,7 +12,9 @@ REPO = Path(__file__).resolve().parents[2]
 def _check(path: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "steakhouse.cli.main", "study", "check", str(path)],
-        capture_output=True, text=True, timeout=120,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
 
 

@@ -49,8 +49,8 @@ code = "EXPTEST-OK"
 CONDITIONS = [(p, lay) for p in ("greedy", "fov_aware") for lay in ("island_1", "u_shaped_1")]
 TLX = ("tlx_mental", "tlx_physical", "tlx_temporal", "tlx_performance", "tlx_effort", "tlx_frustration")
 # Every start a spreadsheet runs as a formula, plus one that must stay as it is.
-HOSTILE = ["=HYPERLINK(\"http://x\",\"y\")", "+1+1", "-2+3", "@SUM(A1)", "\t=1", "\r=1"]
-UNICODE_TEXT = "Größe, \"quoted\"\nnew line – ✓"
+HOSTILE = ['=HYPERLINK("http://x","y")', "+1+1", "-2+3", "@SUM(A1)", "\t=1", "\r=1"]
+UNICODE_TEXT = 'Größe, "quoted"\nnew line – ✓'
 
 
 def payload(tick: int, rng: random.Random, *, last: bool, orders_left: int) -> dict[str, Any]:
@@ -174,30 +174,21 @@ def seed_study(
                         continue  # still pending: no events, no metrics
                     trial_store.update_trial_progress(session, trial_id=tid, status="running")
                     orders_left = rng.choice([0, 0, 1])
-                    rows = [
-                        payload(t, rng, last=t == ticks - 1, orders_left=orders_left)
-                        for t in range(ticks)
-                    ]
+                    rows = [payload(t, rng, last=t == ticks - 1, orders_left=orders_left) for t in range(ticks)]
                     trial_store.append_events(
                         session, trial_id=tid, rows=[{"tick": r["tick"], "payload": r} for r in rows]
                     )
-                    trial_store.finish_trial(
-                        session, trial_id=tid, status="done", metrics=trial_metrics(rows)
-                    )
+                    trial_store.finish_trial(session, trial_id=tid, status="done", metrics=trial_metrics(rows))
                     seeded.trials[tid] = rows
                     seeded.n_events += len(rows)
                     if not practice:
                         answers: dict[str, int | str] = {k: 5 * rng.randint(0, 20) for k in TLX}
                         if i == 0:
                             answers["comments"] = HOSTILE[3] if position == 1 else UNICODE_TEXT
-                        answer_store.save_answers(
-                            session, participant_id=pid, trial_id=tid, answers=answers
-                        )
+                        answer_store.save_answers(session, participant_id=pid, trial_id=tid, answers=answers)
                 session.flush()
             if n_participants > 1:
-                excluded = participant_store.get_participant(
-                    session, participant_id=seeded.participants[1]
-                )
+                excluded = participant_store.get_participant(session, participant_id=seeded.participants[1])
                 assert excluded is not None
                 participant_store.exclude(session, participant=excluded, reason=HOSTILE[4])
             session.commit()

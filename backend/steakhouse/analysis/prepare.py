@@ -47,8 +47,7 @@ class IncompleteSubjectsError(AnalysisInputError):
             else f"Only {n_complete} subject(s) have every cell: check the factor columns."
         )
         super().__init__(
-            f"{dv}: {len(incomplete)} of {n_total} subjects miss at least one {design} cell: "
-            f"{named}. {advice}"
+            f"{dv}: {len(incomplete)} of {n_total} subjects miss at least one {design} cell: {named}. {advice}"
         )
 
 
@@ -111,9 +110,7 @@ def _parse_bool_column(column: pd.Series, name: str) -> pd.Series:
     text = column.astype(str).str.strip().str.lower()
     bad = sorted(set(text[~text.isin(_TRUE | _FALSE)]))
     if bad:
-        raise AnalysisInputError(
-            f"column {name!r} must hold true/false values; found {', '.join(map(repr, bad[:5]))}"
-        )
+        raise AnalysisInputError(f"column {name!r} must hold true/false values; found {', '.join(map(repr, bad[:5]))}")
     return text.isin(_TRUE)
 
 
@@ -198,8 +195,7 @@ def cell_means(data: pd.DataFrame, dv: str, spec: AnalysisSpec) -> CellMeans:
     for factor, found in levels.items():
         if len(found) < 2:
             raise AnalysisInputError(
-                f"within factor {factor!r} has only the level {found!r} in the analysed rows; "
-                "it needs at least two"
+                f"within factor {factor!r} has only the level {found!r} in the analysed rows; it needs at least two"
             )
     keys = [spec.subject, *within]
     grouped = data.groupby(keys, sort=False)[dv]

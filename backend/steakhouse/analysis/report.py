@@ -84,8 +84,7 @@ def image_name(dv: str, taken: set[str]) -> str:
 
 def dv_blocks(result: DvAnalysis, image: str | None) -> list[Block]:
     design = " × ".join(
-        f"{factor} ({len(levels)} levels: {', '.join(levels)})"
-        for factor, levels in result.levels.items()
+        f"{factor} ({len(levels)} levels: {', '.join(levels)})" for factor, levels in result.levels.items()
     )
     blocks: list[Block] = [
         Heading(2, result.dv),
@@ -141,10 +140,7 @@ def dv_blocks(result: DvAnalysis, image: str | None) -> list[Block]:
         Heading(3, "Cell means"),
         Table(
             [*result.within, "n", "Mean", "SD"],
-            [
-                [*c.levels.values(), str(c.n), fmt(c.mean), fmt(c.sd)]
-                for c in result.descriptives
-            ],
+            [[*c.levels.values(), str(c.n), fmt(c.mean), fmt(c.sd)] for c in result.descriptives],
         ),
     ]
     if image is not None:
@@ -217,14 +213,11 @@ def render_html(blocks: list[Block], title: str) -> str:
                 body.append("<ul>" + "".join(f"<li>{e(i)}</li>" for i in items) + "</ul>")
             case Table(header, rows):
                 head = "".join(f"<th>{e(h)}</th>" for h in header)
-                cells = "".join(
-                    "<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in rows
-                )
+                cells = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in rows)
                 body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{cells}</tbody></table>")
             case Image(path, alt, caption):
                 body.append(
-                    f'<figure><img src="{e(path)}" alt="{e(alt)}">'
-                    f"<figcaption>{e(caption)}</figcaption></figure>"
+                    f'<figure><img src="{e(path)}" alt="{e(alt)}"><figcaption>{e(caption)}</figcaption></figure>'
                 )
     return (
         f'<!doctype html>\n<html lang="en"><head><meta charset="utf-8"><title>{e(title)}</title>'

@@ -31,9 +31,7 @@ from steakhouse.analysis.prepare import CellMeans
 def effect_terms(factors: tuple[str, ...]) -> list[tuple[int, ...]]:
     """All main effects and interactions as factor-index tuples, smallest order first."""
     return [
-        combo
-        for order in range(1, len(factors) + 1)
-        for combo in itertools.combinations(range(len(factors)), order)
+        combo for order in range(1, len(factors) + 1) for combo in itertools.combinations(range(len(factors)), order)
     ]
 
 

@@ -193,8 +193,14 @@ class ModelParticipant:
                         elif kind == "error":
                             code = str(message.get("code"))
                             trial.errors[code] = trial.errors.get(code, 0) + 1
-                            if code in ("forbidden", "unauthorized", "not_current_trial", "planner_unavailable",
-                                        "trial_interrupted", "consent_required"):
+                            if code in (
+                                "forbidden",
+                                "unauthorized",
+                                "not_current_trial",
+                                "planner_unavailable",
+                                "trial_interrupted",
+                                "consent_required",
+                            ):
                                 raise BotError(f"server refused the trial: {code}: {message.get('message')}")
             except (ConnectionClosed, OSError) as exc:
                 if trial.end is not None:

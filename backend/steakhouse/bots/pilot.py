@@ -173,8 +173,15 @@ def run_pilot(
     prefix = f"pilot-{seed}-{secrets.token_hex(3)}"
     reports = asyncio.run(
         run_bots(
-            base_url, study, n, seed=seed, noise=noise, kb_delay=kb_delay, prefix=prefix,
-            concurrency=concurrency, on_done=on_done,
+            base_url,
+            study,
+            n,
+            seed=seed,
+            noise=noise,
+            kb_delay=kb_delay,
+            prefix=prefix,
+            concurrency=concurrency,
+            on_done=on_done,
         )
     )
     download_exports(base_url, admin_token, study, out)

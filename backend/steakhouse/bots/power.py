@@ -96,8 +96,9 @@ def play_episode(design: PowerDesign, index: int, level: int, seed: int) -> Epis
     condition = design.conditions[index]
     k = _kitchen(condition.layout, design.fov_degrees, design.kb_delay)
     mind = ModelMind(k, make_rng(seed, "participant", 1), design.levels[level])
-    trial = play_trial(k, _policy(condition, design.fov_degrees, design.kb_delay), mind, seed=seed,
-                       max_ticks=condition.max_ticks)
+    trial = play_trial(
+        k, _policy(condition, design.fov_degrees, design.kb_delay), mind, seed=seed, max_ticks=condition.max_ticks
+    )
     return Episode(condition.key, level, seed, trial_measures(trial.rows))
 
 
@@ -126,8 +127,9 @@ def build_pool(
     jobs = episode_jobs(design, per_level, seed)
     for c in range(len(design.conditions)):
         _policy(design.conditions[c], design.fov_degrees, design.kb_delay)  # fail fast on a bad planner
-    return map_ordered(play_episode, [(design, *job) for job in jobs], workers=workers or os.cpu_count() or 1,
-                       progress=progress)
+    return map_ordered(
+        play_episode, [(design, *job) for job in jobs], workers=workers or os.cpu_count() or 1, progress=progress
+    )
 
 
 def by_condition(episodes: Sequence[Episode]) -> dict[tuple[str, ...], dict[int, list[dict[str, Any]]]]:

@@ -44,8 +44,12 @@ async def run_bots(
         async with gate:
             await asyncio.sleep((i % (concurrency or n)) * stagger_s)
             bot = ModelParticipant(
-                base_url, study, f"{prefix}-{i}", seed=seed + i,
-                noise=participant_noise(seed + i, noise), kb_delay=kb_delay,
+                base_url,
+                study,
+                f"{prefix}-{i}",
+                seed=seed + i,
+                noise=participant_noise(seed + i, noise),
+                kb_delay=kb_delay,
             )
             report = await bot.run()
         if on_done is not None:

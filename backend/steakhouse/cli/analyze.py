@@ -27,12 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument("trials", type=Path, metavar="TRIALS.csv", help="long-format CSV")
-    parser.add_argument(
-        "--dv", action="append", required=True, metavar="COLUMN", help="dependent variable"
-    )
-    parser.add_argument(
-        "--within", nargs="+", required=True, metavar="FACTOR", help="within-subject factors"
-    )
+    parser.add_argument("--dv", action="append", required=True, metavar="COLUMN", help="dependent variable")
+    parser.add_argument("--within", nargs="+", required=True, metavar="FACTOR", help="within-subject factors")
     parser.add_argument("--subject", default="participant_id", help="subject column")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
     parser.add_argument(
@@ -40,17 +36,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="drop (and report) subjects missing a cell instead of refusing",
     )
-    parser.add_argument(
-        "--include-practice", action="store_true", help="keep rows whose `practice` is true"
-    )
+    parser.add_argument("--include-practice", action="store_true", help="keep rows whose `practice` is true")
     parser.add_argument(
         "--include-excluded",
         action="store_true",
         help="keep rows whose `participant_excluded` is true (left out by default)",
     )
-    parser.add_argument(
-        "--report", type=Path, metavar="DIR", help="write report.md, report.html and PNG plots"
-    )
+    parser.add_argument("--report", type=Path, metavar="DIR", help="write report.md, report.html and PNG plots")
     parser.set_defaults(func=run)
 
 

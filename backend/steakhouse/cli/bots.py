@@ -16,7 +16,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--base", default="http://127.0.0.1:8000", help="server URL (default http://127.0.0.1:8000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' choices")
     parser.add_argument(
-        "--noise", type=float, default=0.1,
+        "--noise",
+        type=float,
+        default=0.1,
         help="mean probability of a random or late pick; each participant draws its own (default 0.1)",
     )
     parser.add_argument("--kb-delay", type=int, default=3, help="the participants' acknowledgement delay (default 3)")

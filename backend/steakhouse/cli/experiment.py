@@ -19,10 +19,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--runs", type=_positive_int, default=10, help="episodes per layout and planner (default 10)")
     t.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
     t.add_argument("--workers", type=_positive_int, default=1, help="worker processes (default 1)")
-    t.add_argument("--param", action="append", type=parse_param, default=[], metavar="KEY=VALUE",
-                   help="planner parameter for both planners (repeatable)")
-    t.add_argument("--layouts", default="sim", metavar="SET",
-                   help="sim (the simulation set, default), others (the original maps outside it) or all")
+    t.add_argument(
+        "--param",
+        action="append",
+        type=parse_param,
+        default=[],
+        metavar="KEY=VALUE",
+        help="planner parameter for both planners (repeatable)",
+    )
+    t.add_argument(
+        "--layouts",
+        default="sim",
+        metavar="SET",
+        help="sim (the simulation set, default), others (the original maps outside it) or all",
+    )
     t.add_argument("--json", action="store_true", help="JSON with every episode")
     t.set_defaults(func=run)
 
@@ -46,8 +56,13 @@ def run(args: argparse.Namespace) -> int:
         bar = tqdm(total=len(layouts) * args.runs * len(PLANNERS), file=sys.stderr, unit="episode", leave=False)
     try:
         table = paper_table(
-            layouts, args.runs, args.seed, params=dict(args.param), clock=time.perf_counter,
-            workers=args.workers, progress=(lambda _r: bar.update(1)) if bar is not None else None,
+            layouts,
+            args.runs,
+            args.seed,
+            params=dict(args.param),
+            clock=time.perf_counter,
+            workers=args.workers,
+            progress=(lambda _r: bar.update(1)) if bar is not None else None,
         )
     except (KeyError, ValueError) as exc:
         print(f"steakhouse experiment: error: {exc}", file=sys.stderr)

@@ -76,8 +76,16 @@ def run(args: argparse.Namespace) -> int:
 
     def play(base: str, token: str) -> PilotResult:
         return run_pilot(
-            base, token, args.study, n=args.n, seed=args.seed, out=out, dvs=DEFAULT_DVS,
-            noise=args.noise, kb_delay=config.kb_delay, concurrency=args.concurrency,
+            base,
+            token,
+            args.study,
+            n=args.n,
+            seed=args.seed,
+            out=out,
+            dvs=DEFAULT_DVS,
+            noise=args.noise,
+            kb_delay=config.kb_delay,
+            concurrency=args.concurrency,
             on_done=lambda report: bar.update(1),
         )
 

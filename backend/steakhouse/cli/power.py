@@ -36,7 +36,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
     parser.add_argument("--noise", type=float, default=0.1, help="mean chance of a random or late pick (default 0.1)")
     parser.add_argument(
-        "--per-level", type=int, default=8,
+        "--per-level",
+        type=int,
+        default=8,
         help="episodes per condition and trait level in the pool (default 8: 48 per condition)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the episodes and the resampling (default 0)")
@@ -89,13 +91,20 @@ def run(args: argparse.Namespace) -> int:
     levels = len(design.levels)
     episodes = len(design.conditions) * levels * args.per_level
     with tqdm(total=episodes, desc="episodes", unit="ep", file=sys.stderr) as bar:
-        pool = build_pool(design, per_level=args.per_level, seed=args.seed, workers=workers,
-                          progress=lambda _: bar.update(1))
+        pool = build_pool(
+            design, per_level=args.per_level, seed=args.seed, workers=workers, progress=lambda _: bar.update(1)
+        )
     played = time.perf_counter() - start
     with tqdm(total=args.sims * len(ns), desc="simulated studies", unit="study", file=sys.stderr) as bar:
         result = simulate_power(
-            by_condition(pool), DEFAULT_WITHIN, DEFAULT_DVS, ns, sims=args.sims, alpha=args.alpha,
-            rng=make_rng(args.seed, "episode", 1), progress=lambda: bar.update(1),
+            by_condition(pool),
+            DEFAULT_WITHIN,
+            DEFAULT_DVS,
+            ns,
+            sims=args.sims,
+            alpha=args.alpha,
+            rng=make_rng(args.seed, "episode", 1),
+            progress=lambda: bar.update(1),
         )
     total = time.perf_counter() - start
     timing = (
@@ -104,12 +113,15 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.json:
         body = result.to_json_dict()
-        body.update({"study": design.study, "noise": args.noise, "pool": episodes, "seconds": round(total, 1),
-                     "note": CAVEAT})
+        body.update(
+            {"study": design.study, "noise": args.noise, "pool": episodes, "seconds": round(total, 1), "note": CAVEAT}
+        )
         print(json.dumps(body, indent=2))
     else:
-        print(f"Power of {design.study} by simulation (alpha = {args.alpha}, {args.sims} studies per n, "
-              f"noise {args.noise}); 95 % Wilson intervals.")
+        print(
+            f"Power of {design.study} by simulation (alpha = {args.alpha}, {args.sims} studies per n, "
+            f"noise {args.noise}); 95 % Wilson intervals."
+        )
         print(CAVEAT)
         print()
         print(format_power_table(result))

@@ -166,8 +166,14 @@ def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> t
     """Advance one timestep. `actions` = (human action, robot action)."""
     events: list[Event] = []
     state = WorldState(
-        state.tick, _move(layout, state, actions), state.grills, state.boards, state.sinks,
-        state.counters, state.delivered, state.orders,
+        state.tick,
+        _move(layout, state, actions),
+        state.grills,
+        state.boards,
+        state.sinks,
+        state.counters,
+        state.delivered,
+        state.orders,
     )
     for who in (HUMAN, ROBOT):
         if actions[who] == Action.INTERACT:
@@ -181,8 +187,14 @@ def step(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> t
                 events.append(Event("steak_ready", None, tiles.MEAT, layout.positions(tiles.GRILL)[i]))
     # Built directly: dataclasses.replace is the engine's hottest call otherwise.
     after = WorldState(
-        state.tick + 1, state.agents, tuple(grills), state.boards, state.sinks, state.counters,
-        state.delivered, state.orders,
+        state.tick + 1,
+        state.agents,
+        tuple(grills),
+        state.boards,
+        state.sinks,
+        state.counters,
+        state.delivered,
+        state.orders,
     )
     return after, tuple(events)
 

@@ -103,9 +103,7 @@ class ObservationEncoder:
             agents[1] = _agent_row(partner.facing, partner.holding)
         if agent != ROBOT:
             grid[_PARTNER:] *= view  # the human sees nothing of the world outside its FOV
-        progress = np.array(
-            [min(1.0, state.tick / self.horizon), state.delivered / max(1, state.orders)], np.float32
-        )
+        progress = np.array([min(1.0, state.tick / self.horizon), state.delivered / max(1, state.orders)], np.float32)
         return {"grid": grid, "agents": agents, "progress": progress}
 
 

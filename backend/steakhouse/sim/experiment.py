@@ -120,16 +120,18 @@ def format_paired(table: PaperTable) -> str:
     for layout, tests in [*table.paired_per_layout.items(), ("all", table.paired)]:
         for metric, t in tests.items():
             rel = t["relative_difference"]
-            rows.append((
-                layout,
-                metric,
-                f"{t['mean_fov_aware']:.2f}",
-                f"{t['mean_baseline']:.2f}",
-                f"{t['mean_difference']:+.2f}" + (f" ({100 * rel:+.1f}%)" if rel is not None else ""),
-                f"{t['fov_aware_better']}/{t['baseline_better']}/{t['ties']}",
-                f"{t['wilcoxon_p']:.2g}" if "wilcoxon_p" in t else "-",
-                f"{t['t_p']:.2g}" if "t_p" in t else "-",
-            ))
+            rows.append(
+                (
+                    layout,
+                    metric,
+                    f"{t['mean_fov_aware']:.2f}",
+                    f"{t['mean_baseline']:.2f}",
+                    f"{t['mean_difference']:+.2f}" + (f" ({100 * rel:+.1f}%)" if rel is not None else ""),
+                    f"{t['fov_aware_better']}/{t['baseline_better']}/{t['ties']}",
+                    f"{t['wilcoxon_p']:.2g}" if "wilcoxon_p" in t else "-",
+                    f"{t['t_p']:.2g}" if "t_p" in t else "-",
+                )
+            )
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
     lines.insert(1, "  ".join("-" * w for w in widths))

@@ -257,7 +257,14 @@ def summarise(results: Iterable[EpisodeResult], by: Sequence[str] = ("layout", "
 def format_table(rows: Sequence[Summary]) -> str:
     """A plain-text table, one line per summary row."""
     header = (
-        "layout", "planner", "runs", "timesteps", "actions", "completed", "kb gap", "interruptions",
+        "layout",
+        "planner",
+        "runs",
+        "timesteps",
+        "actions",
+        "completed",
+        "kb gap",
+        "interruptions",
         "decision ms p50/p95",
     )
     body = [

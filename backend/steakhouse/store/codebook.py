@@ -48,10 +48,7 @@ def _cell(text: str) -> str:
 
 def _column_table(columns: list[Column]) -> str:
     lines = ["| Column | Type | Unit | Description |", "|---|---|---|---|"]
-    lines += [
-        f"| `{c.name}` | {_KIND_TEXT[c.kind]} | {_cell(c.unit)} | {_cell(c.description)} |"
-        for c in columns
-    ]
+    lines += [f"| `{c.name}` | {_KIND_TEXT[c.kind]} | {_cell(c.unit)} | {_cell(c.description)} |" for c in columns]
     return "\n".join(lines)
 
 

@@ -219,17 +219,11 @@ def trial_rows(session: Session, context: ExportContext) -> Iterator[Row]:
     for trial, participant in _study_trials(session, context.study_id):
         metrics = trial.metrics or {}
         given = answers.get(trial.id, {})
-        duration = (
-            (trial.ended_at - trial.started_at).total_seconds()
-            if trial.started_at and trial.ended_at
-            else None
-        )
+        duration = (trial.ended_at - trial.started_at).total_seconds() if trial.started_at and trial.ended_at else None
         row: Row = {
             **_participant_fields(participant, context),
             **_trial_key(trial, context),
-            "participant_status": participant_store.derived_status(
-                participant, active_since=context.active_since
-            ),
+            "participant_status": participant_store.derived_status(participant, active_since=context.active_since),
             "participant_excluded": participant.excluded_at is not None,
             "seed": trial.seed,
             "status": trial.status,
@@ -245,8 +239,7 @@ def trial_rows(session: Session, context: ExportContext) -> Iterator[Row]:
 
 
 _PAYLOAD_KEYS = frozenset(
-    {c.name for c in (*EVENT_PAYLOAD_COLUMNS, *EVENT_TAIL_COLUMNS)}
-    - {"fov_tiles", "extra", "recorded_at"}
+    {c.name for c in (*EVENT_PAYLOAD_COLUMNS, *EVENT_TAIL_COLUMNS)} - {"fov_tiles", "extra", "recorded_at"}
 ) | {"tick"}
 
 
@@ -337,7 +330,9 @@ TABLES: dict[str, Table] = {
     "trials": Table("trials", "participant × trial", trial_columns, trial_rows),
     "events": Table("events", "tick of a trial", lambda _c: event_columns(), event_rows),
     "questionnaires": Table(
-        "questionnaires", "answer (participant × trial × item)", lambda _c: questionnaire_columns(),
+        "questionnaires",
+        "answer (participant × trial × item)",
+        lambda _c: questionnaire_columns(),
         questionnaire_rows,
     ),
     "participants": Table("participants", "participant", participant_columns, participant_rows),

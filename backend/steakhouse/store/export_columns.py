@@ -92,13 +92,9 @@ def item_column(item_id: str) -> str:
 
 
 STUDY = Column("study", "text", "Study slug.")
-PARTICIPANT_ID = Column(
-    "participant_id", "text", "Random participant id (p_…), the subject key of every file."
-)
+PARTICIPANT_ID = Column("participant_id", "text", "Random participant id (p_…), the subject key of every file.")
 TRIAL_ID = Column("trial_id", "text", "Random trial id (t_…); joins trials, events, answers.")
-POSITION = Column(
-    "position", "integer", "Place of the trial in the participant's sequence, from 0 (practice)."
-)
+POSITION = Column("position", "integer", "Place of the trial in the participant's sequence, from 0 (practice).")
 PRACTICE = Column(
     "practice",
     "boolean",
@@ -300,8 +296,7 @@ def questionnaire_score_columns(context: ExportContext) -> list[Column]:
         Column(
             item_column(item.id),
             "text" if item.kind == "text" else "number",
-            f"Answer to “{item.prompt}” ({item.scale}) after this trial; empty if not asked "
-            "or not answered.",
+            f"Answer to “{item.prompt}” ({item.scale}) after this trial; empty if not asked or not answered.",
         )
         for item in context.items
     ]
@@ -325,9 +320,7 @@ def trial_columns(context: ExportContext) -> list[Column]:
         Column("external_key", "text", "The participant's identifying recruitment id."),
         *_external_columns(context),
         Column("order_index", "integer", "The participant's counterbalanced order (see participants.csv)."),
-        Column(
-            "participant_status", "text", "The participant's status (see participants.csv)."
-        ),
+        Column("participant_status", "text", "The participant's status (see participants.csv)."),
         Column(
             "participant_excluded",
             "boolean",
@@ -389,9 +382,7 @@ EVENT_PAYLOAD_COLUMNS: tuple[Column, ...] = (
     ),
     Column("human_subtask", "text", "Subtask that produced the human's action (empty: none)."),
     Column("subtask_picked", "text", "Subtask the participant picked since the previous tick."),
-    Column(
-        "subtask_outcome", "text", "Progress of that subtask after the step (active, done, …)."
-    ),
+    Column("subtask_outcome", "text", "Progress of that subtask after the step (active, done, …)."),
     Column("subtask_after", "text", "The human's current subtask after the step."),
 )
 EVENT_TAIL_COLUMNS: tuple[Column, ...] = (
@@ -402,9 +393,7 @@ EVENT_TAIL_COLUMNS: tuple[Column, ...] = (
         "variables",
     ),
     Column("robot_in_fov", "boolean", "true when the robot stood in the human's FOV after the step."),
-    Column(
-        "fov_tiles", "integer", "Number of tiles in the human's FOV after the step.", "tiles"
-    ),
+    Column("fov_tiles", "integer", "Number of tiles in the human's FOV after the step.", "tiles"),
     Column(
         "planner_ms",
         "number",
@@ -432,9 +421,7 @@ EVENT_TAIL_COLUMNS: tuple[Column, ...] = (
     Column("events", "json", "Domain events of the step (pickups, deliveries, …)."),
     Column("robot_info", "json", "Planner diagnostics: belief over the human's subtask, plan, …"),
     Column("pauses", "json", "Pauses that ended before this tick: [{seconds, reason, …}]."),
-    Column(
-        "state", "json", "The full world state after the step (agents, stations, counters, …)."
-    ),
+    Column("state", "json", "The full world state after the step (agents, stations, counters, …)."),
     Column("extra", "json", "Any further payload fields this server version logs."),
     Column("recorded_at", "datetime", "When the row was written (batched, ≈1 s).", "UTC"),
 )

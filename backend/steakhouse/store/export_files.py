@@ -16,8 +16,7 @@ def write_export(session: Session, context: ExportContext, out_dir: Path) -> dic
     """All four CSV files and codebook.md into `out_dir`; returns rows per file."""
     out_dir.mkdir(parents=True, exist_ok=True)
     counts = {
-        table.filename: write_table(session, context, table, out_dir / table.filename)
-        for table in TABLES.values()
+        table.filename: write_table(session, context, table, out_dir / table.filename) for table in TABLES.values()
     }
     (out_dir / "codebook.md").write_text(codebook_markdown(context, counts), encoding="utf-8")
     return counts

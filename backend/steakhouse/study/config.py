@@ -210,9 +210,7 @@ class StudyConfig(_Strict):
         gives each order once per level.
         """
         views: tuple[str | None, ...] = self.factors.view or (None,)
-        return tuple(
-            Condition(p, lay, v) for p, lay, v in product(self.factors.planner, self.factors.layout, views)
-        )
+        return tuple(Condition(p, lay, v) for p, lay, v in product(self.factors.planner, self.factors.layout, views))
 
     def view_of(self, condition: Condition) -> str:
         return condition.view or self.view or DEFAULT_VIEW

@@ -288,7 +288,8 @@ class TrialManager:
         except Exception as exc:
             log.error("trial %s: planner %r cannot start: %s", runtime.trial_id, spec.planner, exc)
             raise TrialUnavailable(
-                "planner_unavailable", "the robot for this trial cannot start; please tell the researchers",
+                "planner_unavailable",
+                "the robot for this trial cannot start; please tell the researchers",
                 CLOSE_CONFLICT,
             ) from None
         runner = TrialRunner(kitchen, seed=runtime.seed, max_ticks=runtime.horizon or kitchen.layout.horizon)

@@ -74,14 +74,10 @@ def parse_client_message(raw: str | bytes | None) -> SubtaskMessage | InterruptM
     try:
         message = _ADAPTER.validate_python(data)
     except ValidationError as exc:
-        problems = "; ".join(
-            f"{'.'.join(str(p) for p in e['loc'][1:]) or 'message'}: {e['msg']}" for e in exc.errors()
-        )
+        problems = "; ".join(f"{'.'.join(str(p) for p in e['loc'][1:]) or 'message'}: {e['msg']}" for e in exc.errors())
         raise MessageError("invalid_message", f"invalid {kind} message: {problems}") from None
     if isinstance(message, SubtaskMessage) and message.name not in SUBTASK_NAMES:
-        raise MessageError(
-            "unknown_subtask", f"unknown subtask {message.name!r}; one of {', '.join(SUBTASK_NAMES)}"
-        )
+        raise MessageError("unknown_subtask", f"unknown subtask {message.name!r}; one of {', '.join(SUBTASK_NAMES)}")
     if isinstance(message, InterruptMessage) and message.action not in ACTION_LABELS:
         raise MessageError(
             "unknown_action", f"unknown interrupt action {message.action!r}; one of {', '.join(ACTION_LABELS)}"

@@ -239,9 +239,7 @@ class TrialRunner:
             time_left_s=time_left_s,
         )
 
-    def admin_frame(
-        self, *, trial_id: str, status: str, planner: str, extra: dict[str, Any]
-    ) -> dict[str, Any]:
+    def admin_frame(self, *, trial_id: str, status: str, planner: str, extra: dict[str, Any]) -> dict[str, Any]:
         k = self.kitchen
         return admin_frame(
             self.layout,

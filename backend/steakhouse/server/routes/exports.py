@@ -87,9 +87,7 @@ def download_codebook(slug: str, session: SessionDep) -> Response:
 @router.get("/studies/{slug}/export/{table}.csv", response_class=StreamingResponse)
 def download_table(slug: str, table: str, session: SessionDep, state: StateDep) -> StreamingResponse:
     if table not in TABLES:
-        raise HTTPException(
-            status.HTTP_404_NOT_FOUND, detail=f"no export {table!r} (one of {', '.join(TABLES)})"
-        )
+        raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no export {table!r} (one of {', '.join(TABLES)})")
     _study(session, slug)
     return StreamingResponse(
         _stream(state, slug, table),

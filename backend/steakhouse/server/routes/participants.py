@@ -59,9 +59,7 @@ def entry_public(entry: Enrollment) -> EntryPublic:
         token=entry.token,
         resumed=entry.resumed,
         trials=[
-            TrialPublic(
-                trial_id=t.id, position=t.position, practice=t.practice, layout=t.layout, view=t.view
-            )
+            TrialPublic(trial_id=t.id, position=t.position, practice=t.practice, layout=t.layout, view=t.view)
             for t in participant.trials
         ],
     )

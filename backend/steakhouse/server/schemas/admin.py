@@ -92,9 +92,7 @@ class TrialStart(BaseModel):
     truth: dict[str, str] = Field(description="the world's status of each KB variable at the start")
     kb: dict[str, str] = Field(description="the human's KB at the start (perception/knowledge.py)")
     timings: StationTimings
-    fov: list[tuple[int, int]] = Field(
-        default_factory=list, description="tiles [x, y] in the human's FOV at the start"
-    )
+    fov: list[tuple[int, int]] = Field(default_factory=list, description="tiles [x, y] in the human's FOV at the start")
 
 
 class TrialDetail(TrialAdmin):

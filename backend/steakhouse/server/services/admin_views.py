@@ -156,9 +156,7 @@ def trial_detail(trial: Trial, answers: dict[str, int | float | str], layout: La
             state=start.to_dict(),
             truth=truth,
             kb=truth,  # the KB starts equal to the world (perception/knowledge.py, KnowledgeModel.initial)
-            timings=StationTimings(
-                cook_time=layout.cook_time, chop_time=layout.chop_time, wash_time=layout.wash_time
-            ),
+            timings=StationTimings(cook_time=layout.cook_time, chop_time=layout.chop_time, wash_time=layout.wash_time),
         ),
     )
 
@@ -244,8 +242,7 @@ def events_page(session: Session, *, trial: Trial, layout: Layout, after_tick: i
     return EventPage(
         trial_id=trial.id,
         events=[
-            EventPublic(tick=e.tick, payload=e.payload, created_at=e.created_at, truth=truth(e.payload))
-            for e in events
+            EventPublic(tick=e.tick, payload=e.payload, created_at=e.created_at, truth=truth(e.payload)) for e in events
         ],
         next_after_tick=events[-1].tick if len(events) == limit else None,
     )

@@ -47,9 +47,7 @@ class NoAnalysableData(ValueError):
     """Nothing to analyse yet (no finished main trials)."""
 
 
-def analysis_frame(
-    session: Session, context: ExportContext, *, dvs: list[str]
-) -> tuple[pd.DataFrame, list[str]]:
+def analysis_frame(session: Session, context: ExportContext, *, dvs: list[str]) -> tuple[pd.DataFrame, list[str]]:
     """trials.csv as a frame; trials not done become missing cells, said in the notes."""
     frame = pd.DataFrame(list(trial_rows(session, context)))
     if frame.empty:
@@ -79,14 +77,11 @@ def study_analysis(
     """The repeated-measures analysis of a study's trials (raises AnalysisInputError)."""
     context = export_context(session, study)
     frame, notes = analysis_frame(session, context, dvs=dvs)
-    spec = AnalysisSpec(
-        dvs=dvs, within=within, drop_incomplete=drop_incomplete, include_excluded=include_excluded
-    )
+    spec = AnalysisSpec(dvs=dvs, within=within, drop_incomplete=drop_incomplete, include_excluded=include_excluded)
     analysis = run(frame, spec)
     # The filters belong in every DV's notes: the dashboard and report show those.
     results = {
-        dv: result.model_copy(update={"notes": [*notes, *result.notes]})
-        for dv, result in analysis.results.items()
+        dv: result.model_copy(update={"notes": [*notes, *result.notes]}) for dv, result in analysis.results.items()
     }
     analysis = Analysis(spec=analysis.spec, results=results, cells=analysis.cells)
     return StudyAnalysis(analysis=analysis, trials_used=len(frame), notes=notes)

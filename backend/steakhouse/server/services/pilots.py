@@ -99,9 +99,21 @@ class PilotRunner:
 
     async def _run(self, pilot: Pilot) -> None:
         command = [
-            sys.executable, "-m", "steakhouse.cli.main", "pilot", "--study", pilot.study,
-            "--n", str(pilot.n), "--seed", str(pilot.seed), "--out", str(pilot.out), "--json",
-            "--studies-dir", str(self.settings.studies_dir),
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "pilot",
+            "--study",
+            pilot.study,
+            "--n",
+            str(pilot.n),
+            "--seed",
+            str(pilot.seed),
+            "--out",
+            str(pilot.out),
+            "--json",
+            "--studies-dir",
+            str(self.settings.studies_dir),
         ]
         try:
             process = await asyncio.create_subprocess_exec(
