@@ -147,7 +147,7 @@ def draw_action(plan: ActionPlan, rng: np.random.Generator) -> Action:
     return options[i]
 
 
-PLAN_LIMIT = 20_000
+PLAN_LIMIT = 5_000
 ActionPlan = tuple[tuple[Action, ...], bool, tuple[Action, ...], tuple[bool, ...]]
 
 

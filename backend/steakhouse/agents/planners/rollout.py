@@ -61,7 +61,7 @@ class _Node:
 
 
 StepMemo = dict[tuple, _Node]
-MEMO_LIMIT = 20_000  # nodes hold states and KBs: bounded so a worker's memory stays small
+MEMO_LIMIT = 5_000  # nodes hold states and KBs (a decision makes a few hundred): keeps a worker small
 
 
 def rollout(
