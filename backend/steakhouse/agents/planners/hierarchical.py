@@ -42,7 +42,10 @@ the README):
   preparation and little memory.
 
 Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
-(Kitchen) and the abstract values (AbstractValuer.cache).
+(Kitchen), the abstract values (AbstractValuer.cache) and the rollout steps (rollout.StepMemo:
+per state, KB and subtask, both agents' action plans and each action pair's outcome). Every
+cache holds a pure function of its key, bounded in size, so a warm planner decides exactly as a
+fresh one.
 """
 
 from __future__ import annotations
