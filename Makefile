@@ -25,15 +25,17 @@ simulate: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check backend tests bench
+	$(BIN)/ruff format --check backend tests bench
 	$(BIN)/mypy
 	$(BIN)/python -m pytest $(ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check backend tests bench
+	$(BIN)/ruff format --check backend tests bench
 	$(BIN)/mypy
 
-# Rewrites the code in ruff's format (line length 120, pyproject.toml). Not part of `make test`
-# until the whole tree has been formatted once; `make format-check` says what it would change.
+# Rewrites the code in ruff's format (line length 120, pyproject.toml); `make test` refuses
+# unformatted code, `make format-check` says what it would change.
 format: $(STAMP)
 	$(BIN)/ruff format backend tests bench
 

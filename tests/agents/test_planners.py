@@ -342,9 +342,7 @@ def test_baseline_kb_is_the_world_fov_aware_lags() -> None:
 # The human carries meat to the empty grill (8,3); an onion waits on the board, the sink is empty and
 # the robot holds a dirty plate. Knowing that plate, the human's next choice is to chop; believing
 # the robot's hands empty, it fetches a second plate nobody needs.
-CARRYING_MEAT = world(
-    AgentState((5, 3), (1, 0), tiles.MEAT), AgentState((3, 2), (0, -1), tiles.DIRTY_PLATE), board=0
-)
+CARRYING_MEAT = world(AgentState((5, 3), (1, 0), tiles.MEAT), AgentState((3, 2), (0, -1), tiles.DIRTY_PLATE), board=0)
 
 
 def kb_with_robot(robot_holding: str) -> tuple[str, ...]:

@@ -175,7 +175,11 @@ class GreedyHuman:
         values = mind.kb.values
         current = None if self.finished(mind, state) else mind.subtask
         return choose_subtask(
-            self.kitchen, values, state.human.holding, values[self._robot_var], current,
+            self.kitchen,
+            values,
+            state.human.holding,
+            values[self._robot_var],
+            current,
             rng if self.random_ties else None,
         )
 

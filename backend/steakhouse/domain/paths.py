@@ -108,8 +108,7 @@ def build_path_tables(layout: Layout) -> PathTables:
         (x, y)
         for y in range(h)
         for x in range(w)
-        if layout.grid[y][x] != tiles.FLOOR
-        and any(layout.walkable((x + dx, y + dy)) for dx, dy in NEIGHBOURS)
+        if layout.grid[y][x] != tiles.FLOOR and any(layout.walkable((x + dx, y + dy)) for dx, dy in NEIGHBOURS)
     )
     dist = np.full((len(targets), h, w, 4), UNREACHABLE, dtype=np.int16)
     for t, target in enumerate(targets):

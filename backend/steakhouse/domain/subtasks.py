@@ -79,9 +79,7 @@ def can_start(name: str, holding: str | None) -> bool:
     return (spec.needs == "*" and holding is not None) or spec.needs == holding
 
 
-def target(
-    layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str
-) -> Pos | None:
+def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str) -> Pos | None:
     """The station tile this agent heads to for the subtask (the nearest of its kind).
 
     For place_on_counter, the nearest empty counter in the world; None if nothing fits.

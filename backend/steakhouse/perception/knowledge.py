@@ -125,9 +125,7 @@ class KnowledgeModel:
         where = state.robot.pos if var.pos is None else var.pos
         return self.fov.visible(state.human.pos, state.human.facing, where)
 
-    def update(
-        self, kb: KnowledgeBase, state: WorldState, events: tuple[Event, ...] = ()
-    ) -> KnowledgeBase:
+    def update(self, kb: KnowledgeBase, state: WorldState, events: tuple[Event, ...] = ()) -> KnowledgeBase:
         """The KB after the human observes `state` (the world right after a step with `events`)."""
         world = self.statuses(state)
         human = state.human

@@ -96,13 +96,19 @@ class AbstractValuer:
             "pickup_clean_plate": r.pickup_clean_plate,
         }
 
-    def value(
-        self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None
-    ) -> float:
+    def value(self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None) -> float:
         h, r = state.agents
         key = (
-            state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding,
-            human_subtask, human_next,
+            state.grills,
+            state.boards,
+            state.sinks,
+            state.delivered,
+            h.pos,
+            h.holding,
+            r.pos,
+            r.holding,
+            human_subtask,
+            human_next,
         )
         found = self.cache.get(key)
         if found is not None:
@@ -121,8 +127,16 @@ class AbstractValuer:
         """The robot's best first subtask from this state (what its rollouts head for)."""
         h, r = state.agents
         key = (
-            state.grills, state.boards, state.sinks, state.delivered, h.pos, h.holding, r.pos, r.holding,
-            human_subtask, None,
+            state.grills,
+            state.boards,
+            state.sinks,
+            state.delivered,
+            h.pos,
+            h.holding,
+            r.pos,
+            r.holding,
+            human_subtask,
+            None,
         )
         if key not in self.plans:
             self.value(state, human_subtask)
