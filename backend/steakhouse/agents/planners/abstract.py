@@ -48,6 +48,23 @@ from steakhouse.perception.knowledge import board_status, grill_status, sink_sta
 CACHE_LIMIT = 200_000
 
 
+def _key(state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None) -> tuple:
+    """What an abstract value depends on (and nothing else: a cached value never depends on history)."""
+    h, r = state.agents
+    return (
+        state.grills,
+        state.boards,
+        state.sinks,
+        state.delivered,
+        h.pos,
+        h.holding,
+        r.pos,
+        r.holding,
+        human_subtask,
+        human_next,
+    )
+
+
 @dataclass(slots=True)
 class _Agent:
     pos: Pos
@@ -97,19 +114,7 @@ class AbstractValuer:
         }
 
     def value(self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None) -> float:
-        h, r = state.agents
-        key = (
-            state.grills,
-            state.boards,
-            state.sinks,
-            state.delivered,
-            h.pos,
-            h.holding,
-            r.pos,
-            r.holding,
-            human_subtask,
-            human_next,
-        )
+        key = _key(state, human_subtask, human_next)
         found = self.cache.get(key)
         if found is not None:
             self.hits += 1
@@ -125,19 +130,7 @@ class AbstractValuer:
 
     def plan(self, state: WorldState, human_subtask: str | None) -> str:
         """The robot's best first subtask from this state (what its rollouts head for)."""
-        h, r = state.agents
-        key = (
-            state.grills,
-            state.boards,
-            state.sinks,
-            state.delivered,
-            h.pos,
-            h.holding,
-            r.pos,
-            r.holding,
-            human_subtask,
-            None,
-        )
+        key = _key(state, human_subtask, None)
         if key not in self.plans:
             self.value(state, human_subtask)
         return self.plans[key]
