@@ -9,17 +9,8 @@ from steakhouse.study.config import Requirements, parse_study_text
 from steakhouse.study.errors import StudyError
 from steakhouse.study.screening import Figures, evaluate, needs_webgl, reason_text
 
-MINIMAL = """
-slug = "mini"
-title = "Mini"
-consent = "ok?"
-instructions = "play"
-[factors]
-planner = ["greedy"]
-layout = ["island_1"]
-[completion]
-code = "MINI1"
-"""
+from tests.utils.studies import MINIMAL
+
 GOOD = Figures(window_width=1280, window_height=720, rtt_ms=(20.0, 22.0, 400.0), webgl=None, touch_only=False)
 
 

@@ -11,21 +11,11 @@ from steakhouse.study.config import load_study, parse_study_text
 from steakhouse.study.errors import StudyError
 from steakhouse.study.questionnaires import NASA_TLX, answer_problems
 
+from tests.utils.studies import MINIMAL
+
 REPO = Path(__file__).resolve().parents[2]
 LAYOUTS = frozenset(available_layouts())
 ALL_PLANNERS = ("greedy", "fov_aware", "baseline")
-
-MINIMAL = """
-slug = "mini"
-title = "Mini"
-consent = "ok?"
-instructions = "play"
-[factors]
-planner = ["greedy"]
-layout = ["island_1"]
-[completion]
-code = "MINI1"
-"""
 
 
 def problems_of(text: str, source: str = "mini.toml") -> list[str]:

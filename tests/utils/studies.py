@@ -4,6 +4,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
+# The smallest valid study config (the study tests edit it into the cases they check).
+MINIMAL = """
+slug = "mini"
+title = "Mini"
+consent = "ok?"
+instructions = "play"
+[factors]
+planner = ["greedy"]
+layout = ["island_1"]
+[completion]
+code = "MINI1"
+"""
+
 
 def one_trial_study(slug: str, *, layout: str = "island_1", extra: str = "") -> str:
     """One greedy-robot trial on `layout` with a horizon that never ends it, no questionnaire;
