@@ -15,6 +15,7 @@ import { showStudies, showStudy } from "./studies.js";
 const app = document.getElementById("app");
 const nav = document.getElementById("nav");
 let current = null;
+let shownHash = null; // the hash the current view was built for
 let routing = Promise.resolve();
 
 function parseHash() {
@@ -22,20 +23,26 @@ function parseHash() {
   return { view: parts[0] || "studies", arg: parts[1] ?? null };
 }
 
-async function route(reason = "") {
+async function route(reason = "", force = true) {
+  // A hashchange queued while an earlier route was still waiting (for the login, say) finds its
+  // hash already shown: building the view again would reset it under the user's hands.
+  if (!force && current && shownHash === location.hash) return;
   current?.destroy?.();
   current = null;
+  shownHash = null;
   if (!auth.token) {
     nav.hidden = true;
     await showLogin(app, reason);
   }
   nav.hidden = false;
   const { view, arg } = parseHash();
+  const hash = location.hash;
   try {
     if (view === "study" && arg) current = await showStudy(app, arg);
     else if (view === "live" && arg) current = await showLive(app, arg);
     else if (view === "replay" && arg) current = await showReplay(app, arg);
     else current = await showStudies(app);
+    shownHash = hash;
   } catch (err) {
     if (err instanceof ApiError && err.status === 401) return; // the handler shows the login
     console.error(err);
@@ -43,8 +50,8 @@ async function route(reason = "") {
   }
 }
 
-function go(reason) {
-  routing = routing.then(() => route(reason));
+function go(reason, force = true) {
+  routing = routing.then(() => route(reason, force));
 }
 
 setUnauthorizedHandler(() => go("Your session ended or the token changed; log in again."));
@@ -52,5 +59,5 @@ document.getElementById("logout").addEventListener("click", () => {
   auth.clear();
   go("");
 });
-window.addEventListener("hashchange", () => go(""));
+window.addEventListener("hashchange", () => go("", false));
 go("");
