@@ -29,6 +29,11 @@ from steakhouse.perception.fov import FovConfig
 RECONNECTS = 5
 CLOSE_RETRY = 4503  # the server's "try again shortly" close code (DESIGN.md, docs/websocket.md)
 RETRY_MAX_S = 2.0
+# HTTP answers that mean "not now" (rate limit, database briefly down): wait what the server's
+# Retry-After says and ask again, as a browser's participant would, up to this long in all.
+HTTP_RETRY_STATUSES = (429, 503)
+HTTP_RETRY_TOTAL_S = 120.0
+HTTP_RETRY_DEFAULT_S = 1.0
 
 
 class BotError(RuntimeError):
@@ -61,6 +66,7 @@ class BotReport:
     completion_code: str | None = None
     trials: list[TrialReport] = field(default_factory=list)
     questionnaires: int = 0
+    http_retries: int = 0  # requests answered 429/503 and asked again after Retry-After
     error: str | None = None
     seconds: float = 0.0
 
@@ -127,16 +133,39 @@ class ModelParticipant:
         report.seconds = round(time.monotonic() - start, 3)
         return report
 
+    async def _request(
+        self, http: httpx.AsyncClient, report: BotReport, method: str, url: str, **kwargs: Any
+    ) -> httpx.Response:
+        """One API request; a 429 or 503 is asked again after its Retry-After (every request the
+        bot makes is safe to repeat: entry resumes, consent and answers are stored once)."""
+        waited = 0.0
+        while True:
+            response = await http.request(method, url, **kwargs)
+            if response.status_code not in HTTP_RETRY_STATUSES:
+                return response
+            wait = retry_after_s(response)
+            if waited + wait > HTTP_RETRY_TOTAL_S:
+                return response
+            report.http_retries += 1
+            waited += wait
+            await asyncio.sleep(wait)
+
     async def _run(self, http: httpx.AsyncClient, report: BotReport) -> None:
+        async def post(url: str, **kwargs: Any) -> httpx.Response:
+            return await self._request(http, report, "POST", url, **kwargs)
+
+        async def get(url: str) -> httpx.Response:
+            return await self._request(http, report, "GET", url)
+
         ids = {"PROLIFIC_PID": self.name, "STUDY_ID": "steakhouse-bots", "SESSION_ID": f"{self.name}-session"}
-        entry = _json(await http.post(f"/api/studies/{self.study}/participants", json={"external_ids": ids}), 201)
+        entry = _json(await post(f"/api/studies/{self.study}/participants", json={"external_ids": ids}), 201)
         pid, self.token = entry["participant_id"], entry["token"]
         report.participant_id = pid
         trials = {t["trial_id"]: t for t in entry["trials"]}
         http.headers["Authorization"] = f"Bearer {self.token}"
-        _json(await http.post(f"/api/participants/{pid}/consent"), 200)
+        _json(await post(f"/api/participants/{pid}/consent"), 200)
         for _ in range(4 * len(trials) + 4):  # each step is taken once; more means a loop
-            progress = _json(await http.get(f"/api/participants/{pid}"), 200)
+            progress = _json(await get(f"/api/participants/{pid}"), 200)
             step, trial_id = progress["next"]["step"], progress["next"].get("trial_id")
             if step == "complete":
                 report.completion_code = progress.get("completion_code")
@@ -144,16 +173,16 @@ class ModelParticipant:
                     raise BotError("finished without a completion code")
                 return
             if step == "consent":
-                _json(await http.post(f"/api/participants/{pid}/consent"), 200)
+                _json(await post(f"/api/participants/{pid}/consent"), 200)
             elif step == "trial":
                 info = trials[trial_id]
                 trial = TrialReport(trial_id=trial_id, practice=info["practice"], layout=info["layout"])
                 report.trials.append(trial)
                 await asyncio.wait_for(self.play(trial), self.trial_timeout)
             elif step == "questionnaire":
-                detail = _json(await http.get(f"/api/trials/{trial_id}"), 200)
+                detail = _json(await get(f"/api/trials/{trial_id}"), 200)
                 answers = questionnaire_answers(detail["questionnaire_items"], self.rng)
-                response = await http.post(f"/api/trials/{trial_id}/questionnaire", json={"answers": answers})
+                response = await post(f"/api/trials/{trial_id}/questionnaire", json={"answers": answers})
                 if response.status_code not in (200, 201):
                     raise BotError(f"questionnaire refused: {response.status_code} {response.text}")
                 report.questionnaires += 1
@@ -226,6 +255,14 @@ class ModelParticipant:
         trial.robot_seen += frame["robot"] is not None
         if self.keep_frames:
             self.frames.setdefault(trial.trial_id, []).append(frame)
+
+
+def retry_after_s(response: httpx.Response) -> float:
+    """The response's Retry-After in seconds (delta-seconds form; a date or garbage: the default)."""
+    try:
+        return max(0.0, float(response.headers.get("Retry-After", HTTP_RETRY_DEFAULT_S)))
+    except ValueError:
+        return HTTP_RETRY_DEFAULT_S
 
 
 def _json(response: httpx.Response, expected: int) -> dict[str, Any]:
