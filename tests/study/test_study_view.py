@@ -107,3 +107,14 @@ def test_remember_seen_without_a_first_person_trial_is_warned_about() -> None:
     ]
     assert warnings(study(top='remember_seen = true\nview = "first_person"')) == []
     assert warnings(study(top="remember_seen = true", between='[between]\nview = ["top_down", "first_person"]')) == []
+
+
+def test_the_dashboard_analyses_a_between_subject_view_as_a_between_factor() -> None:
+    from steakhouse.server.services.analysis import default_between, default_within
+
+    config = study(between='[between]\nview = ["top_down", "first_person"]')
+    within = default_within(config)
+    assert within == ["planner"]
+    assert default_between(config, within) == ["view"]
+    assert default_between(study(), ["planner"]) == []
+    assert default_between(config, ["planner", "view"]) == []  # asked for as within: not both

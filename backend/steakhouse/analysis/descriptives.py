@@ -10,19 +10,33 @@ from steakhouse.analysis.prepare import CellMeans
 
 
 def cell_stats(cells: CellMeans) -> list[CellStats]:
-    """Mean, sd (n - 1) and n of the subjects' means in every design cell."""
+    """Mean, sd (n - 1) and n of the subjects' means in every design cell (and, in a mixed
+    design, every between-subject group)."""
     out = []
-    for column in cells.wide.columns:
-        values = cells.wide[column].to_numpy(dtype=float)
-        key = column if isinstance(column, tuple) else (column,)
-        out.append(
-            CellStats(
-                levels=dict(zip(cells.factors, key, strict=True)),
-                n=len(values),
-                mean=finite(values.mean()),
-                sd=finite(values.std(ddof=1)),
-            )
+    if cells.between:
+        groups = cells.groups.loc[cells.wide.index]
+        keys = [tuple(map(str, row)) for row in groups[list(cells.between)].itertuples(index=False)]
+        group_list = sorted(
+            set(keys), key=lambda k: [cells.between_levels[f].index(v) for f, v in zip(cells.between, k, strict=True)]
         )
+    else:
+        keys, group_list = [()] * cells.n_subjects, [()]
+    for column in cells.wide.columns:
+        for group in group_list:
+            chosen = np.array([k == group for k in keys])
+            values = cells.wide[column].to_numpy(dtype=float)[chosen]
+            key = column if isinstance(column, tuple) else (column,)
+            out.append(
+                CellStats(
+                    levels={
+                        **dict(zip(cells.factors, key, strict=True)),
+                        **dict(zip(cells.between, group, strict=True)),
+                    },
+                    n=len(values),
+                    mean=finite(values.mean()) if len(values) else None,
+                    sd=finite(values.std(ddof=1)) if len(values) > 1 else None,
+                )
+            )
     return out
 
 

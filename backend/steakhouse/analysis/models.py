@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 
 def finite(value: float) -> float | None:
@@ -26,6 +26,9 @@ class AnalysisSpec(BaseModel):
 
     dvs: list[str] = Field(min_length=1, description="dependent-variable columns")
     within: list[str] = Field(min_length=1, description="within-subject factor columns, in order")
+    between: list[str] = Field(
+        default_factory=list, description="between-subject factor columns (a mixed design), in order"
+    )
     subject: str = "participant_id"
     include_practice: bool = False
     drop_incomplete: bool = False
@@ -34,12 +37,19 @@ class AnalysisSpec(BaseModel):
     include_excluded: bool = False
     excluded_column: str = "participant_excluded"
 
-    @field_validator("within")
+    @field_validator("within", "between")
     @classmethod
-    def _distinct_factors(cls, within: list[str]) -> list[str]:
-        if len(set(within)) != len(within):
-            raise ValueError(f"within factors must be distinct, got {within}")
-        return within
+    def _distinct_factors(cls, factors: list[str]) -> list[str]:
+        if len(set(factors)) != len(factors):
+            raise ValueError(f"factors must be distinct, got {factors}")
+        return factors
+
+    @model_validator(mode="after")
+    def _within_or_between(self) -> AnalysisSpec:
+        both = set(self.within) & set(self.between)
+        if both:
+            raise ValueError(f"{sorted(both)} cannot be both a within and a between factor")
+        return self
 
 
 class EffectResult(BaseModel):
@@ -98,7 +108,8 @@ class DvAnalysis(BaseModel):
 
     dv: str
     within: list[str]
-    levels: dict[str, list[str]]
+    between: list[str] = Field(default_factory=list, description="between-subject factors (a mixed design)")
+    levels: dict[str, list[str]] = Field(description="the levels of every factor, within and between")
     n_subjects: int
     rows_used: int
     max_rows_per_cell: int

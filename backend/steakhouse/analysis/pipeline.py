@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from steakhouse.analysis.descriptives import cell_stats
+from steakhouse.analysis.mixed_anova import mixed_anova
 from steakhouse.analysis.models import AnalysisSpec, DvAnalysis
 from steakhouse.analysis.prepare import (
     AnalysisInputError,
@@ -44,17 +45,26 @@ def prepare_all(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[dict[str, Cell
 
 
 def analyse_cells(cells: CellMeans, notes: list[str]) -> DvAnalysis:
-    effects = rm_anova(cells)
+    effects = mixed_anova(cells) if cells.between else rm_anova(cells)
     undefined = [name for name, effect in effects.items() if effect.F is None]
     if undefined:
         notes = [
             *notes,
             f"No within-subject error variance for {', '.join(undefined)}: F and p undefined.",
         ]
+    if cells.between:
+        sizes = cells.groups.loc[cells.wide.index].value_counts().sort_index()
+        groups = ", ".join(f"{'/'.join(map(str, k if isinstance(k, tuple) else (k,)))}: {n}" for k, n in sizes.items())
+        notes = [
+            *notes,
+            f"Between subjects: {' × '.join(cells.between)} (subjects per group: {groups}); mixed-design ANOVA, "
+            "type III (unweighted means). Simple effects and the interaction plot pool the groups.",
+        ]
     return DvAnalysis(
         dv=cells.dv,
         within=list(cells.factors),
-        levels=cells.levels,
+        between=list(cells.between),
+        levels={**cells.levels, **cells.between_levels},
         n_subjects=cells.n_subjects,
         rows_used=cells.rows_used,
         max_rows_per_cell=cells.max_rows_per_cell,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -79,6 +79,11 @@ class CellMeans:
     max_rows_per_cell: int
     nan_rows: int
     dropped: list[DroppedSubject]
+    # Between-subject factors (a mixed design): each subject's level of each, one row per
+    # subject of `wide` (same index), and their levels. Empty for a fully within design.
+    between: tuple[str, ...] = ()
+    between_levels: dict[str, list[str]] = field(default_factory=dict)
+    groups: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     @property
     def n_subjects(self) -> int:
@@ -132,14 +137,14 @@ def _parse_numeric_column(column: pd.Series, name: str) -> pd.Series:
 
 def normalise(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[pd.DataFrame, list[str]]:
     """Check the columns, drop practice rows, and type subject/factors as text, DVs as float."""
-    needed = [spec.subject, *spec.within, *spec.dvs]
+    needed = [spec.subject, *spec.within, *spec.between, *spec.dvs]
     missing = [c for c in dict.fromkeys(needed) if c not in frame.columns]
     if missing:
         raise AnalysisInputError(
             f"column(s) {', '.join(map(repr, missing))} not in the data; "
             f"available: {', '.join(map(str, frame.columns))}"
         )
-    overlap = set(spec.dvs) & {spec.subject, *spec.within}
+    overlap = set(spec.dvs) & {spec.subject, *spec.within, *spec.between}
     if overlap:
         raise AnalysisInputError(f"{sorted(overlap)} cannot be both a DV and a factor/subject")
 
@@ -167,13 +172,13 @@ def normalise(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[pd.DataFrame, li
         raise AnalysisInputError("no rows left to analyse after excluding practice rows")
 
     typed = pd.DataFrame(index=data.index)
-    for column in (spec.subject, *spec.within):
+    for column in (spec.subject, *spec.within, *spec.between):
         values = data[column]
         if values.isna().any():
             first = int(np.flatnonzero(values.isna().to_numpy())[0])
             raise AnalysisInputError(
                 f"column {column!r} has an empty value (data row {first + 1}); every row needs a "
-                "subject and a level of each within factor"
+                "subject and a level of each factor"
             )
         typed[column] = values.map(_level_text)
     for dv in spec.dvs:
@@ -241,6 +246,7 @@ def cell_means(data: pd.DataFrame, dv: str, spec: AnalysisSpec) -> CellMeans:
     used = summary.loc[[k for k in summary.index if k[0] in set(complete)]]
     wide = means.loc[complete]
     wide.index.name = spec.subject
+    between, between_levels, groups = _between_groups(data, spec, complete, dv)
     return CellMeans(
         dv=dv,
         factors=tuple(within),
@@ -250,7 +256,37 @@ def cell_means(data: pd.DataFrame, dv: str, spec: AnalysisSpec) -> CellMeans:
         max_rows_per_cell=int(used["rows"].max()),
         nan_rows=int((summary["rows"] - summary["valid"]).sum()),
         dropped=incomplete,
+        between=between,
+        between_levels=between_levels,
+        groups=groups,
     )
+
+
+def _between_groups(
+    data: pd.DataFrame, spec: AnalysisSpec, subjects: list[str], dv: str
+) -> tuple[tuple[str, ...], dict[str, list[str]], pd.DataFrame]:
+    """Each subject's one level of every between factor (refused when a subject has two)."""
+    between = tuple(spec.between)
+    if not between:
+        return (), {}, pd.DataFrame(index=pd.Index(subjects, name=spec.subject))
+    rows = data[data[spec.subject].isin(set(subjects))]
+    per_subject = rows.groupby(spec.subject)[list(between)].nunique()
+    for factor in between:
+        mixed = per_subject.index[per_subject[factor] > 1].tolist()
+        if mixed:
+            raise AnalysisInputError(
+                f"{factor!r} is not a between-subject factor: subject(s) {', '.join(map(str, mixed[:5]))} "
+                f"have rows at several of its levels (a within factor goes in `within`)"
+            )
+    groups = rows.groupby(spec.subject)[list(between)].first().reindex(subjects)
+    levels = {factor: natural_levels(groups[factor]) for factor in between}
+    for factor, found in levels.items():
+        if len(found) < 2:
+            raise AnalysisInputError(
+                f"{dv}: between factor {factor!r} has only the level {found!r} among the analysed subjects; "
+                "it needs at least two"
+            )
+    return between, levels, groups
 
 
 def preparation_notes(cells: CellMeans) -> list[str]:

@@ -86,11 +86,16 @@ def dv_blocks(result: DvAnalysis, image: str | None) -> list[Block]:
     design = " × ".join(
         f"{factor} ({len(levels)} levels: {', '.join(levels)})" for factor, levels in result.levels.items()
     )
+    if result.between:
+        strata = f"{' × '.join(result.within)} within subject, {' × '.join(result.between)} between subjects"
+        title = "Mixed-design ANOVA"
+    else:
+        strata, title = "all within subject", "Repeated-measures ANOVA"
     blocks: list[Block] = [
         Heading(2, result.dv),
-        Paragraph(f"Design: {design}, all within subject. n = {result.n_subjects} subjects."),
+        Paragraph(f"Design: {design}, {strata}. n = {result.n_subjects} subjects."),
         Bullets(result.notes),
-        Heading(3, "Repeated-measures ANOVA"),
+        Heading(3, title),
         Table(
             ["Effect", "df1", "df2", "F", "p", "ε (GG)", "p (GG)", "ηp²", "ηG²"],
             [
@@ -139,7 +144,7 @@ def dv_blocks(result: DvAnalysis, image: str | None) -> list[Block]:
     blocks += [
         Heading(3, "Cell means"),
         Table(
-            [*result.within, "n", "Mean", "SD"],
+            [*result.within, *result.between, "n", "Mean", "SD"],
             [[*c.levels.values(), str(c.n), fmt(c.mean), fmt(c.sd)] for c in result.descriptives],
         ),
     ]
@@ -154,6 +159,7 @@ def document(analysis: Analysis, source: str, images: dict[str, str] | None = No
         f"Source: {source}",
         f"Subject column: {spec.subject}",
         f"Within factors: {' × '.join(spec.within)}",
+        *([f"Between factors: {' × '.join(spec.between)}"] if spec.between else []),
         "Practice rows: " + ("kept" if spec.include_practice else "excluded"),
         "Excluded participants: " + ("kept" if spec.include_excluded else "left out"),
         "Incomplete subjects: " + ("dropped" if spec.drop_incomplete else "refused"),

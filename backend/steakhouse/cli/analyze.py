@@ -20,7 +20,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "analyze",
         help="repeated-measures ANOVA and simple effects on a trials CSV",
         description=(
-            "k-way within-subject repeated-measures ANOVA (Greenhouse-Geisser corrected), "
+            "k-way within-subject repeated-measures ANOVA (Greenhouse-Geisser corrected; with "
+            "--between, a mixed-design ANOVA with type III tests), "
             "simple main effects of the first factor within each level of the second (paired "
             "t-tests, Holm), and cell descriptives. Repeated rows per subject and cell are "
             "averaged; a NaN value makes its cell missing."
@@ -29,6 +30,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("trials", type=Path, metavar="TRIALS.csv", help="long-format CSV")
     parser.add_argument("--dv", action="append", required=True, metavar="COLUMN", help="dependent variable")
     parser.add_argument("--within", nargs="+", required=True, metavar="FACTOR", help="within-subject factors")
+    parser.add_argument(
+        "--between",
+        nargs="+",
+        default=[],
+        metavar="FACTOR",
+        help="between-subject factors (e.g. a between-subject view): a mixed-design ANOVA",
+    )
     parser.add_argument("--subject", default="participant_id", help="subject column")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
     parser.add_argument(
@@ -61,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
         spec = AnalysisSpec(
             dvs=list(dict.fromkeys(args.dv)),
             within=args.within,
+            between=args.between,
             subject=args.subject,
             include_practice=args.include_practice,
             drop_incomplete=args.drop_incomplete,

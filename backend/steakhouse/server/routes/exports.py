@@ -29,6 +29,7 @@ from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.services.analysis import (
     DEFAULT_DVS,
     StudyAnalysis,
+    default_between,
     default_within,
     study_analysis,
 )
@@ -98,6 +99,10 @@ def download_table(slug: str, table: str, session: SessionDep, state: StateDep) 
 
 DvQuery = Annotated[list[str] | None, Query(description="DV column of trials.csv (repeatable)")]
 WithinQuery = Annotated[list[str] | None, Query(description="within factor (repeatable, in order)")]
+BetweenQuery = Annotated[
+    list[str] | None,
+    Query(description="between-subject factor (repeatable; default: the study's `[between]` view, if any)"),
+]
 
 
 def _analyse(
@@ -107,15 +112,19 @@ def _analyse(
     within: list[str] | None,
     drop_incomplete: bool,
     include_excluded: bool,
+    between: list[str] | None = None,
 ) -> StudyAnalysis:
     study = _study(session, slug)
     version = study_store.current_version(session, study_id=study.id)
+    config = config_of(version) if version else None
+    factors = list(within or default_within(config))
     try:
         return study_analysis(
             session,
             study,
             dvs=list(dict.fromkeys(dv or DEFAULT_DVS)),
-            within=list(within or default_within(config_of(version) if version else None)),
+            within=factors,
+            between=list(between) if between is not None else default_between(config, factors),
             drop_incomplete=drop_incomplete,
             include_excluded=include_excluded,
         )
@@ -129,13 +138,15 @@ def read_analysis(
     session: SessionDep,
     dv: DvQuery = None,
     within: WithinQuery = None,
+    between: BetweenQuery = None,
     drop_incomplete: bool = True,
     include_excluded: bool = False,
 ) -> StudyAnalysisPublic:
     """The repeated-measures ANOVA of the study's finished main trials (default: KB gap and
-    interruptions by planner × layout). A live study has unfinished participants, so they are
+    interruptions by planner × layout; a study with a between-subject view gets the mixed-design
+    ANOVA with `view` between subjects). A live study has unfinished participants, so they are
     dropped (and listed) unless `drop_incomplete=false`; 422 says why when nothing can be run."""
-    result = _analyse(session, slug, dv, within, drop_incomplete, include_excluded)
+    result = _analyse(session, slug, dv, within, drop_incomplete, include_excluded, between)
     return StudyAnalysisPublic(
         study=slug,
         trials_used=result.trials_used,
@@ -150,10 +161,11 @@ def read_analysis_report(
     session: SessionDep,
     dv: DvQuery = None,
     within: WithinQuery = None,
+    between: BetweenQuery = None,
     drop_incomplete: bool = True,
     include_excluded: bool = False,
 ) -> Response:
-    result = _analyse(session, slug, dv, within, drop_incomplete, include_excluded)
+    result = _analyse(session, slug, dv, within, drop_incomplete, include_excluded, between)
     analysis = result.analysis
     images = {
         name: "data:image/png;base64," + base64.b64encode(interaction_png(cells)).decode()
@@ -173,9 +185,10 @@ def read_analysis_plot(
     dv: str,
     session: SessionDep,
     within: WithinQuery = None,
+    between: BetweenQuery = None,
     drop_incomplete: bool = True,
     include_excluded: bool = False,
 ) -> Response:
-    result = _analyse(session, slug, [dv], within, drop_incomplete, include_excluded)
+    result = _analyse(session, slug, [dv], within, drop_incomplete, include_excluded, between)
     png = interaction_png(result.analysis.cells[dv])
     return Response(png, media_type="image/png", headers=NO_STORE)

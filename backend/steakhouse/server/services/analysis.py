@@ -36,6 +36,14 @@ def default_within(config: StudyConfig | None) -> list[str]:
     return varied or list(DEFAULT_WITHIN)
 
 
+def default_between(config: StudyConfig | None, within: list[str]) -> list[str]:
+    """The study's between-subject factors with two or more levels (the view, when
+    `[between] view` lists several), unless asked for as a within factor."""
+    if config is None or config.between is None:
+        return []
+    return ["view"] if len(config.between.view) > 1 and "view" not in within else []
+
+
 @dataclass(frozen=True)
 class StudyAnalysis:
     analysis: Analysis
@@ -71,13 +79,21 @@ def study_analysis(
     *,
     dvs: list[str],
     within: list[str],
+    between: list[str] | None = None,
     drop_incomplete: bool = True,
     include_excluded: bool = False,
 ) -> StudyAnalysis:
-    """The repeated-measures analysis of a study's trials (raises AnalysisInputError)."""
+    """The repeated-measures (with `between`: mixed-design) analysis of a study's trials
+    (raises AnalysisInputError)."""
     context = export_context(session, study)
     frame, notes = analysis_frame(session, context, dvs=dvs)
-    spec = AnalysisSpec(dvs=dvs, within=within, drop_incomplete=drop_incomplete, include_excluded=include_excluded)
+    spec = AnalysisSpec(
+        dvs=dvs,
+        within=within,
+        between=between or [],
+        drop_incomplete=drop_incomplete,
+        include_excluded=include_excluded,
+    )
     analysis = run(frame, spec)
     # The filters belong in every DV's notes: the dashboard and report show those.
     results = {
