@@ -56,9 +56,10 @@ def test_make_rng_is_a_pure_function_of_seed_stream_and_tick() -> None:
         draws(7, "human", 13),
         draws(7, "episode", 12),
         draws(7, "participant", 12),
+        draws(7, "kitchen", 12),
     ]
     assert all(o != draws(7, "human", 12) for o in others)
-    assert set(STREAMS) == {"human", "robot", "episode", "participant"}
+    assert set(STREAMS) == {"human", "robot", "episode", "participant", "kitchen"}
     with pytest.raises(ValueError, match="seed must be non-negative"):
         make_rng(-1)
     with pytest.raises(KeyError):

@@ -31,7 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--layouts",
         default="sim",
         metavar="SET",
-        help="sim (the simulation set, default), others (the original maps outside it) or all",
+        help=(
+            "sim (the simulation set, default), others (the original maps outside it), all, or "
+            "generated:N (N generated kitchens, seeds 0..N-1, that no planner was tuned on)"
+        ),
     )
     t.add_argument("--json", action="store_true", help="JSON with every episode")
     t.set_defaults(func=run)

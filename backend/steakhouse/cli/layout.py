@@ -1,4 +1,4 @@
-"""`steakhouse layout check FILE…` and `steakhouse layout list`.
+"""`steakhouse layout check FILE…`, `steakhouse layout list` and `steakhouse layout generate`.
 
 `check` validates layout TOML files and Overcooked-AI `.layout` files (a folder stands for the
 layout files inside it). Every problem goes to stderr on its own line, naming the file and, where
@@ -29,6 +29,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     listing.add_argument("--layouts-dir", type=Path, default=None, metavar="DIR")
     listing.add_argument("--json", action="store_true", help="print the layouts as JSON")
     listing.set_defaults(func=run_list)
+    gen = sub.add_parser(
+        "generate",
+        help="random valid kitchens (by seed) that no planner was tuned on",
+        description=(
+            "Writes generated kitchens as layout TOML files (or prints one). A generated kitchen is "
+            "also known by its name, generated_<seed>, wherever a layout name is asked for."
+        ),
+    )
+    gen.add_argument("--seed", type=int, default=0, help="seed of the first kitchen (default 0)")
+    gen.add_argument("--count", type=int, default=1, help="how many kitchens, seeds seed..seed+count-1")
+    gen.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/generated_<seed>.toml files")
+    gen.set_defaults(func=run_generate)
 
 
 def expand(paths: list[Path]) -> list[Path]:
@@ -99,4 +111,26 @@ def run_list(args: argparse.Namespace) -> int:
     for lay in layouts.values():
         mark = "sim" if lay.sim_set else ""
         print(f"{lay.name:<14} {lay.family:<10} {lay.width:>2}x{lay.height:<2} {mark:<3} {lay.description}")
+    return 0
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    from steakhouse.domain.kitchen_gen import generate_grid, generate_layout, layout_toml
+
+    if args.seed < 0 or args.count < 1:
+        print("steakhouse layout generate: error: --seed must be >= 0 and --count >= 1", file=sys.stderr)
+        return 2
+    if args.out is None and args.count > 1:
+        print("steakhouse layout generate: error: --count > 1 needs --out DIR", file=sys.stderr)
+        return 2
+    for seed in range(args.seed, args.seed + args.count):
+        layout = generate_layout(seed)
+        text = layout_toml(layout, generate_grid(seed))
+        if args.out is None:
+            print(text, end="")
+            continue
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = args.out / f"{layout.name}.toml"
+        path.write_text(text, encoding="utf-8")
+        print(f"{path}: {layout.width}x{layout.height}, grills {len(layout.positions('P'))}")
     return 0

@@ -297,13 +297,19 @@ def available_layouts(directory: Path | None = None) -> dict[str, Layout]:
 
 
 def resolve_layout(name_or_path: str, directory: Path | None = None) -> Layout:
-    """A layout by name from layouts/, or from a file path."""
+    """A layout by name from layouts/, a generated kitchen by its name (`generated_<seed>`,
+    domain/kitchen_gen.py), or from a file path."""
     path = Path(name_or_path)
     if path.suffix in (".toml", ".layout") and path.exists():
         return load_layout(path)
     layouts = available_layouts(directory)
     if name_or_path not in layouts:
-        raise KeyError(f"unknown layout {name_or_path!r}; known: {', '.join(sorted(layouts))}")
+        seed = name_or_path.removeprefix("generated_")
+        if name_or_path.startswith("generated_") and seed.isdigit():
+            from steakhouse.domain.kitchen_gen import generate_layout  # it builds on this module
+
+            return generate_layout(int(seed))
+        raise KeyError(f"unknown layout {name_or_path!r}; known: {', '.join(sorted(layouts))} (or generated_<seed>)")
     return layouts[name_or_path]
 
 

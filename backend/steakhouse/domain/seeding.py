@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-STREAMS = {"human": 1, "robot": 2, "episode": 3, "participant": 4}  # participant: model participants (bots/)
+# participant: model participants (bots/); kitchen: generated layouts (domain/kitchen_gen.py)
+STREAMS = {"human": 1, "robot": 2, "episode": 3, "participant": 4, "kitchen": 5}
 
 
 def make_rng(seed: int, stream: str = "episode", tick: int = 0) -> np.random.Generator:

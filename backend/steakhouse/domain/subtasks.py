@@ -82,15 +82,49 @@ def can_start(name: str, holding: str | None) -> bool:
 def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str) -> Pos | None:
     """The station tile this agent heads to for the subtask (the nearest of its kind).
 
-    For place_on_counter, the nearest empty counter in the world; None if nothing fits.
+    For place_on_counter, the nearest empty counter in the world; None if nothing fits. Where a
+    kitchen has several grills, boards or sinks, the nearest one the subtask suits (`suitability`):
+    without that, an agent holding an onion walks to the nearest board although it is taken and
+    another is free, fails there, picks the same subtask again, and so on for ever (generated
+    kitchens showed it; the original maps have one station of each kind, where nothing changes).
     """
     spec = SPECS[name]
     if spec.station == tiles.COUNTER:
         occupied = {p for p, _ in state.counters}
         candidates = tuple(p for p in layout.counters if p not in occupied and p in paths.index)
-    else:
-        candidates = layout.positions(spec.station)
+        return paths.nearest(agent, candidates)
+    candidates = layout.positions(spec.station)
+    if len(candidates) > 1 and spec.station in _CONTENTS:
+        for tier in (0, 1):
+            fitting = tuple(p for i, p in enumerate(candidates) if suitability(layout, state, name, i) == tier)
+            if fitting:
+                return paths.nearest(agent, fitting)
     return paths.nearest(agent, candidates)
+
+
+# Station kinds with contents in the state (indexed like layout.positions of the kind).
+_CONTENTS = frozenset({tiles.GRILL, tiles.BOARD, tiles.SINK})
+
+
+def suitability(layout: Layout, state: WorldState, name: str, i: int) -> int:
+    """How well station `i` of the subtask's kind suits it now: 0 it can be done there now, 1 after
+    waiting (a steak still cooking, an onion still being chopped, a plate still being washed),
+    2 not (the interaction would fail)."""
+    station = SPECS[name].station
+    if station == tiles.GRILL:
+        value, done = state.grills[i], layout.cook_time
+    elif station == tiles.BOARD:
+        value, done = state.boards[i], layout.chop_time
+    else:
+        value, done = state.sinks[i], layout.wash_time
+    if name in ("place_meat", "place_onion", "place_plate"):
+        return 0 if value is None else 2
+    if name in ("chop_onion", "wash_plate"):
+        return 0 if value is not None and value < done else 2
+    # pickup_steak, pickup_garnish, pickup_clean_plate: what the station makes
+    if value is None:
+        return 2
+    return 0 if value >= done else 1
 
 
 def next_action(

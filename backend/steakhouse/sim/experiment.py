@@ -19,18 +19,25 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from steakhouse.domain.kitchen_gen import generate_layout
 from steakhouse.domain.layout import Layout, available_layouts, sim_set
 from steakhouse.sim.episode import EpisodeResult
 from steakhouse.sim.runner import Summary, make_config, run_many, summarise
 
 PLANNERS = ("fov_aware", "baseline")
 METRICS = ("timesteps", "actions", "kb_gap_mean", "interruptions")
-LAYOUT_SETS = ("sim", "others", "all")
+LAYOUT_SETS = ("sim", "others", "all", "generated:N")
 
 
 def layout_set(name: str) -> list[Layout]:
     """`sim`: the simulation set; `others`: the original maps outside it (the practice kitchen is
-    not one); `all`: both."""
+    not one); `all`: both; `generated:N`: N generated kitchens, seeds 0…N-1
+    (domain/kitchen_gen.py), that no planner was tuned on."""
+    if name.startswith("generated:"):
+        count = name.removeprefix("generated:")
+        if not count.isdigit() or int(count) < 1:
+            raise ValueError(f"generated:N needs a positive number of kitchens, got {name!r}")
+        return [generate_layout(seed) for seed in range(int(count))]
     if name not in LAYOUT_SETS:
         raise ValueError(f"layout set must be one of {', '.join(LAYOUT_SETS)}, got {name!r}")
     sim = sim_set()
