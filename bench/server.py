@@ -58,8 +58,11 @@ class Result:
     deadline_misses: int
     planner_ms_p50: float | None
     planner_ms_p95: float | None
+    compute_ms_p50: float | None  # inside the worker; planner_ms minus this is the wait for a worker
+    compute_ms_p95: float | None
     cpu_per_trial_pct: float
     cpu_ms_per_tick: float
+    server_cpu_ms_per_tick: float  # the server process alone (tick loop, frames, sockets, database)
     play_s: float
     bots_cpu_s: float
     load_avg: float  # the machine's 1-minute load average after the play phase (others' work too)
@@ -224,21 +227,23 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
     server = Server(studies, args.database_url, args.hz)
     try:
 
-        async def main() -> tuple[list[TrialReport], float, float]:
+        async def main() -> tuple[list[TrialReport], float, float, float]:
             sem = asyncio.Semaphore(16)
             bots = await asyncio.gather(*(enrol(server.base, i, sem) for i in range(n)))
             pids = descendants(server.proc.pid)
-            cpu0, t0 = cpu_seconds(pids), time.monotonic()
+            cpu0, own0, t0 = cpu_seconds(pids), cpu_seconds([server.proc.pid]), time.monotonic()
             reports = await play_all(list(bots))
-            return reports, cpu_seconds(descendants(server.proc.pid)) - cpu0, time.monotonic() - t0
+            cpu = cpu_seconds(descendants(server.proc.pid)) - cpu0
+            return reports, cpu, cpu_seconds([server.proc.pid]) - own0, time.monotonic() - t0
 
         self_cpu0 = resource.getrusage(resource.RUSAGE_SELF)
-        reports, cpu, play_s = asyncio.run(main())
+        reports, cpu, own_cpu, play_s = asyncio.run(main())
         self_cpu1 = resource.getrusage(resource.RUSAGE_SELF)
         load = os.getloadavg()[0]
         time.sleep(1.0)  # the final flushes
         lateness: list[float] = []
         planner: list[float] = []
+        compute: list[float] = []
         misses = ticks = 0
         for report in reports:
             for row in events(server.base, server.admin, report.trial_id):
@@ -248,6 +253,8 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
                     misses += 1
                 elif row.get("planner_ms") is not None:
                     planner.append(float(row["planner_ms"]))
+                    if row.get("planner_compute_ms") is not None:
+                        compute.append(float(row["planner_compute_ms"]))
     finally:
         server.stop()
 
@@ -264,8 +271,11 @@ def run_one(n: int, studies: Path, args: argparse.Namespace) -> Result:
         deadline_misses=misses,
         planner_ms_p50=r(percentile(planner, 50)),
         planner_ms_p95=r(percentile(planner, 95)),
+        compute_ms_p50=r(percentile(compute, 50)),
+        compute_ms_p95=r(percentile(compute, 95)),
         cpu_per_trial_pct=round(100.0 * cpu / n / play_s, 2),
         cpu_ms_per_tick=round(1000.0 * cpu / max(1, ticks), 3),
+        server_cpu_ms_per_tick=round(1000.0 * own_cpu / max(1, ticks), 3),
         play_s=round(play_s, 1),
         bots_cpu_s=round((self_cpu1.ru_utime + self_cpu1.ru_stime) - (self_cpu0.ru_utime + self_cpu0.ru_stime), 1),
         load_avg=round(load, 2),
@@ -277,7 +287,9 @@ def show(res: Result) -> None:
         f"N={res.n:4d}  lateness p50 {res.lateness_p50_ms} ms  p99 {res.lateness_p99_ms} ms"
         f"  max {res.lateness_max_ms} ms"
         f"  misses {res.deadline_misses}/{res.ticks}  planner p50/p95 {res.planner_ms_p50}/{res.planner_ms_p95} ms"
-        f"  CPU/trial {res.cpu_per_trial_pct}% of a core ({res.cpu_ms_per_tick} ms/tick)"
+        f" (compute {res.compute_ms_p50}/{res.compute_ms_p95})"
+        f"  CPU/trial {res.cpu_per_trial_pct}% of a core ({res.cpu_ms_per_tick} ms/tick,"
+        f" server process {res.server_cpu_ms_per_tick})"
         f"  trials done {res.completed_trials}/{res.n}  play {res.play_s}s  bots CPU {res.bots_cpu_s}s"
         f"  load {res.load_avg}",
         flush=True,

@@ -1,7 +1,8 @@
 """Engine and session factory for SQLite (the default) and PostgreSQL.
 
 SQLite gets WAL (readers do not block the writer), foreign keys on, and a long busy timeout so a
-writer waits for the lock instead of failing; writes are serialised by SQLite itself.
+writer waits for the lock instead of failing; writes are serialised by SQLite itself. JSON columns
+are written by json_text (orjson): the game loop stores a tick row per trial five times a second.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from typing import Any
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
+
+from steakhouse import json_text
 
 SQLITE_BUSY_TIMEOUT_S = 30.0
 
@@ -30,11 +33,12 @@ def make_engine(url: str) -> Engine:
         engine = create_engine(
             url,
             connect_args={"timeout": SQLITE_BUSY_TIMEOUT_S, "check_same_thread": False},
+            json_serializer=json_text.dumps,
         )
         event.listen(engine, "connect", _sqlite_pragmas)
         return engine
     # The request threadpool and the game loop share this pool; keep headroom for bursts.
-    return create_engine(url, pool_size=10, max_overflow=30, pool_pre_ping=True)
+    return create_engine(url, pool_size=10, max_overflow=30, pool_pre_ping=True, json_serializer=json_text.dumps)
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:

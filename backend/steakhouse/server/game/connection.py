@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
 import logging
 import time
 from collections import deque
 from typing import Any
 
 from starlette.websockets import WebSocket, WebSocketState
+
+from steakhouse import json_text
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +75,7 @@ class Connection:
         if self._closing is not None:
             return
         kind = str(message.get("type"))
-        text = json.dumps(message, separators=(",", ":"))
+        text = json_text.dumps(message)
         if kind in ("frame", "admin_frame"):
             for i in range(len(self._outbox) - 1, -1, -1):
                 if self._outbox[i][0] == kind:

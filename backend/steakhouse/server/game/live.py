@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+from steakhouse import json_text
 from steakhouse.server.game.connection import Connection
 from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec
 from steakhouse.server.game.storage import Write
@@ -28,11 +29,13 @@ log = logging.getLogger(__name__)
 
 
 def _jsonable(value: Any) -> Any:
+    """`value` if the database can store it as JSON, else its JSON form with str() for what
+    JSON lacks (a planner's info may carry anything)."""
     try:
-        json.dumps(value)
+        json_text.dumps(value)
         return value
     except (TypeError, ValueError):
-        return json.loads(json.dumps(value, default=str))
+        return json.loads(json_text.dumps(value, default=str))
 
 
 @dataclass
