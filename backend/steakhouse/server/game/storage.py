@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from sqlalchemy import select
@@ -21,6 +21,7 @@ from steakhouse.domain.state import state_digest
 from steakhouse.server.game.connection import CLOSE_CONFLICT, CLOSE_FORBIDDEN, CLOSE_NOT_FOUND, CLOSE_UNAUTHORIZED
 from steakhouse.server.game.metrics import participant_summary, trial_metrics
 from steakhouse.server.game.planner_pool import PolicySpec
+from steakhouse.server.game.quarantine import Quarantine, is_data_error
 from steakhouse.server.game.trial_runner import TrialRunner
 from steakhouse.server.game.trial_time import PauseLog
 from steakhouse.server.services import flow
@@ -87,6 +88,7 @@ def trial_end_message(
 class TrialStorage:
     def __init__(self, db: Database, settings: Settings, planner_names: Sequence[str]) -> None:
         self.db, self.settings, self.planner_names = db, settings, tuple(planner_names)
+        self.quarantine = Quarantine(settings.data_dir / "quarantine")
 
     # -- sockets -------------------------------------------------------------------------------
     def authorize(self, trial_id: str, token: str | None) -> TrialRuntime:
@@ -268,6 +270,14 @@ class TrialStorage:
         status changes) is a few bulk statements: per-trial ORM work here holds the GIL that
         the tick loop needs (measured 3.5 ms a trial a flush, half the server's CPU at N=50)."""
         try:
+            return self._write_batch(batch, renew)
+        except Exception as exc:
+            if not is_data_error(exc) or not any(item.rows for item in batch):
+                raise
+            return self._write_isolated(batch, renew)
+
+    def _write_batch(self, batch: Sequence[Write], renew: Sequence[Lease]) -> set[str]:
+        try:
             with self.db.session() as session:
                 lost = leases.renew(session, [item.lease for item in batch] + list(renew), now=time.time())
                 held = [item for item in batch if item.trial_id not in lost]
@@ -305,6 +315,32 @@ class TrialStorage:
                     session.commit()
             return lost
 
+    def _write_isolated(self, batch: Sequence[Write], renew: Sequence[Lease]) -> set[str]:
+        """A batch the database refused for its data: each trial on its own, so one trial's
+        refused rows (kept in the quarantine folder) hold back nobody else's. Its resume point
+        stays where it was (its stored rows must replay to it); a status change is still
+        recorded. A transient error on the way raises as usual (the caller keeps every write
+        in memory; those already written here are skipped as stored ticks on the next try)."""
+        lost = self._write_batch([], renew) if renew else set()
+        for item in batch:
+            try:
+                lost |= self._write_batch([item], ())
+                continue
+            except Exception as exc:
+                if not is_data_error(exc):
+                    raise
+                self.quarantine.keep(item.trial_id, item.rows, lease_epoch=item.lease.epoch, error=exc)
+            if item.status is not None:
+                try:
+                    lost |= self._write_batch([replace(item, rows=[])], ())
+                    continue
+                except Exception as exc:
+                    if not is_data_error(exc):
+                        raise
+                    log.error("trial %s: status %s refused too (%s)", item.trial_id, item.status, exc)
+            lost |= self._write_batch([], [item.lease])
+        return lost
+
     @staticmethod
     def _write_one(session: Session, item: Write, rows: list[dict[str, Any]]) -> None:
         trial_store.append_events(session, trial_id=item.trial_id, rows=rows, lease_epoch=item.lease.epoch)
@@ -317,7 +353,23 @@ class TrialStorage:
     ) -> dict[str, Any]:
         """Write the last rows, compute the metrics from every stored row, end the trial and
         free its lease; returns the participant's `trial_end` (with their next step, now that
-        this trial is over). LeaseLost when another instance runs it now (nothing written)."""
+        this trial is over). LeaseLost when another instance runs it now (nothing written).
+        Last rows the database refuses for their data go to the quarantine folder and the trial
+        ends with the rows stored before them (`quarantined_rows` in its metrics)."""
+        try:
+            return self._finish(item, participant_id=participant_id, status=status, orders=orders, extra=extra)
+        except Exception as exc:
+            if not is_data_error(exc) or not item.rows:
+                raise
+            self.quarantine.keep(item.trial_id, item.rows, lease_epoch=item.lease.epoch, error=exc)
+            extra = {**extra, "quarantined_rows": len(item.rows)}
+            return self._finish(
+                replace(item, rows=[]), participant_id=participant_id, status=status, orders=orders, extra=extra
+            )
+
+    def _finish(
+        self, item: Write, *, participant_id: str, status: str, orders: int, extra: dict[str, Any]
+    ) -> dict[str, Any]:
         with self.db.session() as session:
             leases.fence(session, item.lease, now=time.time())
             trial_store.append_events(session, trial_id=item.trial_id, rows=item.rows, lease_epoch=item.lease.epoch)

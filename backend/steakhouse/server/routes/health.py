@@ -5,7 +5,8 @@ not make a proxy think the instance is down. `{"status": "ok"}` while the databa
 `{"status": "degraded", "database": "unreachable"}` (still 200) while this instance cannot reach
 it: its running trials go on ticking from memory and their rows wait to be written, so the proxy
 should keep its sockets here; new entries get a 503 meanwhile. `instance` names the instance
-(several can share one PostgreSQL).
+(several can share one PostgreSQL). `quarantined_rows`, when present, counts tick rows the
+database refused for good since this instance started, kept in `<data_dir>/quarantine/`.
 """
 
 from __future__ import annotations
@@ -25,4 +26,7 @@ async def healthz(request: Request) -> dict[str, str | int]:
     body["live_trials"] = len(trials.live)
     if not health.ok:
         body["database"] = "unreachable"
+    kept = trials.trials.storage.quarantine.rows
+    if kept:  # rows the database refused for good, kept on disk (server/game/quarantine.py)
+        body["quarantined_rows"] = kept
     return body
