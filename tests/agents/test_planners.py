@@ -400,3 +400,26 @@ def test_mean_q_is_the_average_of_the_rounds() -> None:
         qs[estimate] = p.decide(CARRYING_MEAT, p.initial_memory(CARRYING_MEAT), (), make_rng(0, "robot", 5)).info["q"]
     assert all(qs["max"][a] >= qs["mean"][a] - 1e-3 for a in qs["mean"])
     assert any(qs["max"][a] > qs["mean"][a] + 1e-3 for a in qs["mean"])
+
+
+# --- the cost of the misperception left at s' -------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_the_kb_gap_at_s_prime_is_charged_to_the_value(name: str) -> None:
+    # The robot loads the grill behind the human's back (as above): the modelled KB is wrong in two
+    # variables (grill, robot_holding) and stays so through a one-step rollout (the human needs
+    # kb_delay ticks of looking). So every action's Q drops by γ · kb_gap_cost · 2 for fov_aware;
+    # the baseline's modelled KB is the world, so its Q does not move.
+    before = world(AgentState((3, 3), (-1, 0)), AgentState((7, 3), (1, 0), tiles.MEAT))
+    state, events = step(PRACTICE, before, (Action.STAY, Action.INTERACT))
+    qs = {}
+    for cost in (0.0, 2.0):
+        p = planner(name, kb_gap_cost=cost, rollout_depth=1, n_rollouts=1)
+        d = p.decide(state, p.initial_memory(before), events, make_rng(0, "robot", state.tick))
+        qs[cost] = d.info["q"]
+        assert d.info["model_kb_gap"] == (2 if name == "fov_aware" else 0)
+    drop = 0.97 * 2.0 * 2 if name == "fov_aware" else 0.0
+    assert qs[0.0].keys() == qs[2.0].keys() and len(qs[0.0]) == len(ACTIONS)
+    for a, q in qs[0.0].items():
+        assert qs[2.0][a] == pytest.approx(q - drop, abs=2e-3), a

@@ -327,11 +327,14 @@ def bends() -> dict[int, dict[str, Run]]:
 def test_path_bends_into_the_fov(bends: dict[int, dict[str, Run]]) -> None:
     """Seed 0: the baseline keeps to a shortest way up the aisle (its plate is in the sink at tick
     8) and is in the human's FOV too briefly; fov_aware, at the same state (robot at (4,7), the
-    human just above it facing down), holds back in the human's view (Q stay 136.9, up 136.8),
-    then goes round, in view, and loads the sink at tick 15 after the human has seen the plate; the
-    human chops the onion afterwards instead of heading for a plate. Measured over seeds 0-3:
-    fov_aware informs on 4/4 (loads at ticks 15, 10, 10, 10; misdirected human ticks 5, 4, 4, 4),
-    the baseline on 0/4 (11, 8, 13, 13)."""
+    human just above it facing down), steps back into the human's view, then goes round, in view,
+    until the human has seen the plate (tick 10); the human chops the onion afterwards instead of
+    heading for a plate. With the KB-gap cost (planners/hierarchical.py) it then lingers by the
+    human a few steps more before loading the sink out of its view (tick 18), since the load leaves
+    two variables wrong in the human's KB (what the robot holds, the sink); the human's KB is
+    wrong less over the run than with the baseline (23 vs 27 variable-ticks). Measured over seeds
+    0-3: fov_aware informs on 4/4 (loads at ticks 18, 11, 10, 16; misdirected human ticks 6, 4, 4,
+    4), the baseline on 0/4 (11, 8, 13, 13)."""
     fov, base = bends[0]["fov_aware"], bends[0]["baseline"]
     why = evidence(fov, base)
     sink = fov.kitchen.layout.positions(tiles.SINK)[0]
@@ -339,7 +342,7 @@ def test_path_bends_into_the_fov(bends: dict[int, dict[str, Run]]) -> None:
     assert fov_load is not None and base_load is not None, why
     shortest = fov.kitchen.paths.distance(fov.ticks[0].state.robot, sink)  # moves; the interact is next
     assert base_load <= shortest + 1, why  # the baseline: a shortest path, or a tie-break step off it
-    assert base_load < fov_load <= shortest + 8, why  # fov_aware: a bend of a few steps, not a tour
+    assert base_load < fov_load <= shortest + 10, why  # fov_aware: a bend and a wait, not a tour
     i = first_divergence(fov, base)
     assert i is not None and fov.ticks[i].state == base.ticks[i].state, why
     seen_at = informed(fov, tiles.DIRTY_PLATE)
@@ -349,6 +352,8 @@ def test_path_bends_into_the_fov(bends: dict[int, dict[str, Run]]) -> None:
     assert informed(base, tiles.DIRTY_PLATE) is None, why
     assert not human_fetched(fov, tiles.DIRTY_PLATE), why
     assert misdirected(fov) < misdirected(base), why  # the baseline's human heads for a plate
+    gap = fov.kitchen.knowledge.gap
+    assert sum(gap(t.human_kb, t.state) for t in fov.ticks) < sum(gap(t.human_kb, t.state) for t in base.ticks), why
 
 
 def test_path_bends_over_seeds(bends: dict[int, dict[str, Run]]) -> None:

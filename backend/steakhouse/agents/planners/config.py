@@ -58,6 +58,13 @@ class PlannerConfig(BaseModel):
         description="Q(b, a) over the continuation rounds: their mean (the paper's expectation over sampled "
         "trajectories) or their max (the robot's best continuation)",
     )
+    kb_gap_cost: float = Field(
+        2.0,
+        ge=0,
+        description="cost in V(s') per KB variable the modelled human has wrong at a rolled-out state s' "
+        "(the misperception it is left with; 2 = the time cost of a 10-step redundant trip); the baseline's "
+        "modelled KB is never wrong, so only fov_aware pays it",
+    )
     plan_margin: float = Field(0.5, ge=0, description="Q gain needed to deviate from the plan's next step")
     belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")
     belief_floor: float = Field(0.01, gt=0, lt=0.5, description="least belief a feasible subtask keeps")

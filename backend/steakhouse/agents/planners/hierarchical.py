@@ -9,7 +9,8 @@ Each decision:
   2-3. value each reached state s' by the look-ahead of abstract.py, which takes the KB reached
      at s' into account: the human's next subtask choice is made on that KB (a stale KB can
      cost a redundant trip), and only after it does the KB align with the world;
-  4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break.
+  4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') (V(s') - λ·gap(s'))), argmax with a seeded
+     tie-break, where gap(s') is the modelled human's KB gap at s' and λ = `kb_gap_cost` (below).
 
 T(s, a, s') is the frequency of reaching s' over the sampled trajectories (Sec. V-A): with
 `q_estimate = "mean"` Q(b, a) is the mean over the rounds of trajectories, i.e. the expectation
@@ -37,6 +38,23 @@ the README):
 - STAY has no step cost (every other robot action costs `step_cost`): waiting in the human's
   view is how the robot informs it, and a wait already pays for itself in lost time through the
   discounting of the task rewards.
+- `kb_gap_cost` λ charges V(s') for each KB variable the modelled human has wrong at s' (the
+  baseline's modelled KB is the world: it never pays). The paper's robot "balances actions that
+  advance the task with those that reduce human's KB gap" (Sec. I) and its Hypothesis 1 is a
+  smaller gap, but its V (Eq. 2) prices the KB only through the human's next subtask, and so did
+  this planner: the look-ahead takes the KB to match the world after that choice, so a
+  misperception the robot leaves behind — it shows the human the onion it carries, then sets it
+  down out of view, and "the robot holds an onion" and "the board is empty" stay wrong for a long
+  time — cost it nothing, though the human acts on it later (it will not fetch an onion while it
+  believes the robot holds one, nor chop one it does not know is there). λ prices each such
+  variable as one redundant trip's worth of time (λ = 2: about 10 steps at `time_cost` 0.2),
+  small against the task's rewards (a load earns 5-10, a delivery 100), so it decides between
+  near-equal ways to advance the task (finish a hand-off in view, come back into view after
+  changing what the robot holds) rather than hold the task up. Measured (10 seeds, paired, against the
+  same baseline): λ = 0 left the mean KB gap where the baseline's is (1.46 vs 1.47, p = 0.81);
+  λ = 1: 1.40 (p = 0.21) and one episode that ran out of time; λ = 2: 1.33 (−9 %, p = 6·10⁻⁴),
+  timesteps −10.5 %; λ = 3: 1.23 (−17 %) but timesteps only −8.0 %. λ = 2 was chosen on the
+  simulation set and holds on the other maps (−14 % gap, −8.8 % timesteps; README).
 - The abstract search is a greedy look-ahead over subtask completions with precomputed
   distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
   preparation and little memory.
@@ -171,6 +189,8 @@ class HierarchicalPlanner:
                     )
                     then = self._next_choice(end) if self.fov_aware else None
                     v = self.valuer.value(end.state, end.subtask, then)
+                    if cfg.kb_gap_cost:
+                        v -= cfg.kb_gap_cost * k.knowledge.gap(end.kb, end.state)
                     round_q[ai] += weight * (end.reward + end.discount * v)
             if cfg.q_estimate == "max":
                 q = np.maximum(q, round_q)  # the robot picks its continuation: its best round
