@@ -8,11 +8,13 @@ from __future__ import annotations
 from dataclasses import replace
 
 from steakhouse.agents.context import kitchen
+from steakhouse.agents.human_model import GreedyHuman
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain import subtasks, tiles
 from steakhouse.domain.layout import available_layouts, parse_layout
 from steakhouse.domain.paths import build_path_tables
-from steakhouse.domain.state import HUMAN, AgentState, initial_state
+from steakhouse.domain.seeding import make_rng
+from steakhouse.domain.state import HUMAN, Action, AgentState, initial_state
 from steakhouse.perception.fov import FovConfig
 from steakhouse.sim.episode import run_episode
 
@@ -84,3 +86,26 @@ def test_a_kitchen_with_two_boards_is_finished_not_deadlocked() -> None:
     k = kitchen(TWO_OF_EACH, FovConfig(), 3)
     result = run_episode(k, make_policy("greedy", k), seed=0, horizon=400)
     assert result.completed, result.to_dict()
+
+
+def test_the_simulated_human_heads_for_the_board_its_kb_names() -> None:
+    """Its KB says the far board holds an onion and the near one a garnish (stale: both are
+    empty): it chooses to chop and walks to the far board, the redundant trip a stale KB costs,
+    instead of failing at the near board for ever."""
+    k = kitchen(TWO_OF_EACH, FovConfig(), 3)
+    human = GreedyHuman(k)
+    state = initial_state(TWO_OF_EACH)
+    mind = human.initial(state)
+    keys = [v.key for v in k.knowledge.vars]
+    stale = list(mind.kb.values)
+    stale[keys.index("board@7,0")] = "onion:0"
+    stale[keys.index("board@1,0")] = "garnish"
+    for kind in ("grill", "sink"):  # nothing to gather: the prepare tier (chop) is what is left
+        for i, key in enumerate(keys):
+            if key.startswith(kind):
+                stale[i] = "cooking" if kind == "grill" else "clean"
+    mind = replace(mind, kb=replace(mind.kb, values=tuple(stale)))
+    assert human._believed(mind.kb.values)[1] == (TWO_OF_EACH.chop_time, 0)
+    action, after = human.act(mind, state, make_rng(0, "human", 0))
+    assert after.subtask == "chop_onion"
+    assert action == Action.RIGHT  # towards (7, 0), not up into the near board at (1, 0)

@@ -167,6 +167,28 @@ class GreedyHuman:
         self.perfect = perfect_perception
         self.random_ties = tie_break == "random"
         self._robot_var = len(kitchen.knowledge.vars) - 1  # robot_holding is last
+        # Several grills, boards or sinks: the human heads for the one its KB says suits the
+        # subtask (a stale KB can send it to the wrong one: a redundant trip, then it sees).
+        layout = kitchen.layout
+        self._several = any(len(layout.positions(ch)) > 1 for ch in (tiles.GRILL, tiles.BOARD, tiles.SINK))
+
+    def _believed(self, values: tuple[str, ...]) -> subtasks.Stations:
+        """Station contents as the KB has them (statuses back to WorldState-like values)."""
+        layout = self.kitchen.layout
+        found: dict[str, list[int | None]] = {"grill": [], "board": [], "sink": []}
+        done = {"grill": layout.cook_time, "board": layout.chop_time, "sink": layout.wash_time}
+        for var, value in zip(self.kitchen.knowledge.vars, values, strict=True):
+            if var.kind not in found:
+                continue
+            if value == "empty":
+                found[var.kind].append(None)
+            elif value in ("ready", "garnish", "clean"):
+                found[var.kind].append(done[var.kind])
+            elif ":" in value:  # onion:k, dirty:k
+                found[var.kind].append(int(value.split(":", 1)[1]))
+            else:  # cooking
+                found[var.kind].append(0)
+        return tuple(found["grill"]), tuple(found["board"]), tuple(found["sink"])
 
     def initial(self, state: WorldState) -> HumanMind:
         return HumanMind(self.kitchen.knowledge.initial(state), held=state.human.holding)
@@ -200,7 +222,8 @@ class GreedyHuman:
     def act(self, mind: HumanMind, state: WorldState, rng: np.random.Generator) -> tuple[Action, HumanMind]:
         name = self.choose(mind, state, rng)
         k = self.kitchen
-        action = subtasks.next_action(k.layout, k.paths, state, HUMAN, name, rng)
+        stations = self._believed(mind.kb.values) if self._several else None
+        action = subtasks.next_action(k.layout, k.paths, state, HUMAN, name, rng, stations)
         interrupted = mind.subtask is not None and name != mind.subtask and not self.finished(mind, state)
         return action, replace(
             mind, subtask=name, interrupted=interrupted, held=state.human.holding, interacted=action == Action.INTERACT

@@ -79,7 +79,14 @@ def can_start(name: str, holding: str | None) -> bool:
     return (spec.needs == "*" and holding is not None) or spec.needs == holding
 
 
-def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str) -> Pos | None:
+# What a grill, board and sink hold, by index (WorldState.grills/boards/sinks), as an agent
+# believes it: the simulated human targets the station its KB says suits the subtask.
+Stations = tuple[tuple[int | None, ...], tuple[int | None, ...], tuple[int | None, ...]]
+
+
+def target(
+    layout: Layout, paths: PathTables, state: WorldState, agent: AgentState, name: str, stations: Stations | None = None
+) -> Pos | None:
     """The station tile this agent heads to for the subtask (the nearest of its kind).
 
     For place_on_counter, the nearest empty counter in the world; None if nothing fits. Where a
@@ -87,6 +94,7 @@ def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentSta
     without that, an agent holding an onion walks to the nearest board although it is taken and
     another is free, fails there, picks the same subtask again, and so on for ever (generated
     kitchens showed it; the original maps have one station of each kind, where nothing changes).
+    `stations`: judge suitability by these contents instead of the world's (an agent's belief).
     """
     spec = SPECS[name]
     if spec.station == tiles.COUNTER:
@@ -96,7 +104,9 @@ def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentSta
     candidates = layout.positions(spec.station)
     if len(candidates) > 1 and spec.station in _CONTENTS:
         for tier in (0, 1):
-            fitting = tuple(p for i, p in enumerate(candidates) if suitability(layout, state, name, i) == tier)
+            fitting = tuple(
+                p for i, p in enumerate(candidates) if suitability(layout, state, name, i, stations) == tier
+            )
             if fitting:
                 return paths.nearest(agent, fitting)
     return paths.nearest(agent, candidates)
@@ -106,17 +116,18 @@ def target(layout: Layout, paths: PathTables, state: WorldState, agent: AgentSta
 _CONTENTS = frozenset({tiles.GRILL, tiles.BOARD, tiles.SINK})
 
 
-def suitability(layout: Layout, state: WorldState, name: str, i: int) -> int:
+def suitability(layout: Layout, state: WorldState, name: str, i: int, stations: Stations | None = None) -> int:
     """How well station `i` of the subtask's kind suits it now: 0 it can be done there now, 1 after
     waiting (a steak still cooking, an onion still being chopped, a plate still being washed),
     2 not (the interaction would fail)."""
     station = SPECS[name].station
+    grills, boards, sinks = stations or (state.grills, state.boards, state.sinks)
     if station == tiles.GRILL:
-        value, done = state.grills[i], layout.cook_time
+        value, done = grills[i], layout.cook_time
     elif station == tiles.BOARD:
-        value, done = state.boards[i], layout.chop_time
+        value, done = boards[i], layout.chop_time
     else:
-        value, done = state.sinks[i], layout.wash_time
+        value, done = sinks[i], layout.wash_time
     if name in ("place_meat", "place_onion", "place_plate"):
         return 0 if value is None else 2
     if name in ("chop_onion", "wash_plate"):
@@ -134,23 +145,27 @@ def next_action(
     who: int,
     name: str,
     rng: np.random.Generator,
+    stations: Stations | None = None,
 ) -> Action:
-    """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks).
+    """The next low-level action of subtask `name` for agent `who` (seeded tie-breaks);
+    `stations` as in `target`.
 
     Everything but the draws is a pure function of (state, who, name), so it is worked out once
     (`action_plan`, memoised per layout in `paths.memo`); `draw_action` makes the draws."""
-    return draw_action(action_plan(layout, paths, state, who, name), rng)
+    return draw_action(action_plan(layout, paths, state, who, name, stations), rng)
 
 
-def action_plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> ActionPlan:
-    """next_action's deterministic part for (state, who, name), memoised per layout."""
-    key = (state, who, name)
+def action_plan(
+    layout: Layout, paths: PathTables, state: WorldState, who: int, name: str, stations: Stations | None = None
+) -> ActionPlan:
+    """next_action's deterministic part for (state, who, name[, stations]), memoised per layout."""
+    key = (state, who, name) if stations is None else (state, who, name, stations)
     memo = paths.memo
     plan = memo.get(key)
     if plan is None:
         if len(memo) >= PLAN_LIMIT:
             memo.clear()  # bounded: a long-running server must not grow without end
-        plan = memo[key] = _plan(layout, paths, state, who, name)
+        plan = memo[key] = _plan(layout, paths, state, who, name, stations)
     return plan
 
 
@@ -183,12 +198,14 @@ PLAN_LIMIT = 5_000
 ActionPlan = tuple[tuple[Action, ...], bool, tuple[Action, ...], tuple[bool, ...]]
 
 
-def _plan(layout: Layout, paths: PathTables, state: WorldState, who: int, name: str) -> ActionPlan:
+def _plan(
+    layout: Layout, paths: PathTables, state: WorldState, who: int, name: str, stations: Stations | None = None
+) -> ActionPlan:
     """next_action's deterministic part: (the best actions toward the goal, () if there is
     none; whether to step aside half the time; the moves for stepping aside; per best action,
     whether to wait half the time because the partner faces its destination)."""
     agent = state.agents[who]
-    goal = target(layout, paths, state, agent, name)
+    goal = target(layout, paths, state, agent, name, stations)
     if goal is None:
         return (), False, (), ()
     partner = state.agents[1 - who]
