@@ -8,7 +8,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 \
 
 WORKDIR /app
 # Dependencies first (a layer that survives source edits), then the source.
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md setup.py ./
 COPY backend/steakhouse/__init__.py backend/steakhouse/__init__.py
 RUN pip install --upgrade pip && pip install -e . && rm -rf backend/steakhouse
 COPY backend backend
@@ -17,7 +17,11 @@ COPY studies studies
 COPY migrations migrations
 COPY frontend frontend
 COPY alembic.ini ./
-RUN pip install --no-deps -e . \
+# gcc only for mypyc's compile of the planner's hot modules (setup.py; without it the package
+# installs as pure Python), removed again in the same layer.
+RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev \
+    && pip install --no-deps -e . \
+    && apt-get purge -y gcc libc6-dev && apt-get autoremove -y && rm -rf /var/lib/apt/lists/* build \
     && useradd --system --uid 10001 steakhouse \
     && mkdir -p /data && chown steakhouse /data
 USER steakhouse

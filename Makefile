@@ -4,16 +4,31 @@ PY ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
+# Says whether the compiled planner modules are in use; --fresh fails when they are stale.
+NATIVE = $(BIN)/python -c 'import sys; from steakhouse import _native; sys.exit(_native.main(sys.argv[1:]))'
 
-.PHONY: serve simulate test lint format format-check bench clean cluster
+.PHONY: serve simulate test lint format format-check bench clean cluster native native-fresh
 
-$(STAMP): pyproject.toml
+# The install also compiles the planner's hot modules with mypyc (setup.py; C compiler needed,
+# else it installs pure Python and says so: same decisions, slower).
+$(STAMP): pyproject.toml setup.py
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@$(NATIVE)
 	touch $(STAMP)
 
-serve: $(STAMP)
+# Rebuild the compiled planner modules in place (backend/steakhouse/_native.py lists them).
+native: $(STAMP)
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	@$(NATIVE)
+
+# Rebuild them only if their sources changed since the last build (stale ones are never used:
+# the pure-Python modules are, with a warning).
+native-fresh: $(STAMP)
+	@$(NATIVE) --fresh || $(MAKE) native
+
+serve: $(STAMP) native-fresh
 	$(BIN)/steakhouse serve $(ARGS)
 
 # Three instances + HAProxy on loopback against the local PostgreSQL (README "Several instances").
@@ -23,7 +38,7 @@ cluster: $(STAMP)
 simulate: $(STAMP)
 	$(BIN)/steakhouse simulate --layout all --planner fov_aware --runs 3 $(ARGS)
 
-test: $(STAMP)
+test: $(STAMP) native-fresh
 	$(BIN)/ruff check backend tests bench
 	$(BIN)/ruff format --check backend tests bench
 	$(BIN)/mypy
@@ -47,4 +62,5 @@ bench: $(STAMP)
 	$(BIN)/python bench/planner.py
 
 clean:
-	rm -rf $(VENV) data test-artifacts
+	rm -rf $(VENV) data test-artifacts build backend/steakhouse/_native.json
+	find backend -name '*.so' -delete

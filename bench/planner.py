@@ -16,6 +16,13 @@ cost per layout, and how the task time changes as the planner's budget shrinks.
    injected as the clock), the timesteps, the share of decisions that hit the budget and the
    rounds completed per decision.
 4. --profile: one fov_aware episode under cProfile, the top 15 functions by cumulative time.
+5. --compare SRC: A/B against another copy of the code, measured in the same run: per layout,
+   a worker process on this tree and one on SRC (a folder holding a `steakhouse` package, e.g.
+   another checkout's backend/, put first on PYTHONPATH) play the same episodes in turn (the
+   order alternates per layout, so drift in the machine's load falls on both), fov_aware and
+   baseline; per decision the CPU time of the planner's thread (time.thread_time) and the wall
+   time. Prints p50 / p95 of each side, their ratio, the load average, and whether every
+   episode's digest and robot actions agree (the decisions must be identical).
 
 Peak RSS (resource.getrusage) is printed at the end. Figures depend on the machine and its load;
 nothing is asserted here (tests never time anything).
@@ -28,8 +35,10 @@ import cProfile
 import io
 import itertools
 import json
+import os
 import pstats
 import resource
+import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -225,6 +234,105 @@ def profile(layout: Layout, horizon: int | None) -> str:
     return out.getvalue()
 
 
+# --- 5. A/B against another copy of the code ----------------------------------------------------------
+
+COMPARE_PLANNERS = ("fov_aware", "baseline")
+
+
+def episode_worker(layout_name: str, seeds: int, runs_clock: str) -> dict[str, Any]:
+    """One side of --compare: the episodes of one layout, each decision timed by `runs_clock`
+    (thread CPU or wall); prints nothing but the JSON result."""
+    import steakhouse
+
+    clock = time.thread_time if runs_clock == "cpu" else time.perf_counter
+    layout = resolve_layout(layout_name)
+    k = kitchen(layout)
+    out: dict[str, Any] = {"steakhouse": os.path.dirname(steakhouse.__file__), "episodes": []}
+    for planner in COMPARE_PLANNERS:
+        policy = make_policy(planner, k, {})
+        for seed in range(seeds):
+            r = run_episode(k, policy, seed, clock=clock, record=True)
+            actions = " ".join(row["robot_action"] for row in r.trajectory or [])
+            out["episodes"].append(
+                {"planner": planner, "seed": seed, "ms": r.decision_ms, "digest": r.digest, "actions": actions}
+            )
+    return out
+
+
+def _run_side(src: str | None, layout: str, runs: int, clock: str) -> dict[str, Any]:
+    env = dict(os.environ)
+    if src is not None:
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.abspath(src), env.get("PYTHONPATH")) if p)
+    cmd = [sys.executable, os.path.abspath(__file__), "--episode-worker", layout, "--runs", str(runs), "--clock", clock]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
+
+
+def compare(layouts: list[Layout], src: str, runs: int, repeats: int) -> dict[str, Any]:
+    sides: dict[str, dict[str, dict[str, list[float]]]] = {"this": {}, "other": {}}
+    where: dict[str, str] = {}
+    same = True
+    loads = [os.getloadavg()[0]]
+    turn = 0
+    for _ in range(repeats):
+        for layout in layouts:
+            for clock in ("cpu", "wall"):
+                order = ("this", "other") if turn % 2 == 0 else ("other", "this")
+                turn += 1
+                got = {side: _run_side(None if side == "this" else src, layout.name, runs, clock) for side in order}
+                for side, result in got.items():
+                    where[side] = result["steakhouse"]
+                    for e in result["episodes"]:
+                        sides[side].setdefault(e["planner"], {}).setdefault(clock, []).extend(e["ms"])
+                for a, b in zip(got["this"]["episodes"], got["other"]["episodes"], strict=True):
+                    same = same and a["digest"] == b["digest"] and a["actions"] == b["actions"]
+                loads.append(os.getloadavg()[0])
+                print(f"  compare {layout.name} {clock} done (load {loads[-1]:.1f})", file=sys.stderr, flush=True)
+    rows = []
+    for planner in COMPARE_PLANNERS:
+        for clock in ("cpu", "wall"):
+            a = np.asarray(sides["this"][planner][clock])
+            b = np.asarray(sides["other"][planner][clock])
+            row: dict[str, Any] = {"planner": planner, "clock": clock, "decisions": int(a.size)}
+            for q in (50, 95):
+                pa, pb = float(np.percentile(a, q)), float(np.percentile(b, q))
+                row[f"this_p{q}"], row[f"other_p{q}"], row[f"ratio_p{q}"] = pa, pb, pa / pb if pb else float("nan")
+            row["this_mean"], row["other_mean"] = float(a.mean()), float(b.mean())
+            rows.append(row)
+    return {
+        "this": where.get("this"),
+        "other": where.get("other"),
+        "identical": same,
+        "load_min": min(loads),
+        "load_max": max(loads),
+        "rows": rows,
+    }
+
+
+def print_compare(c: dict[str, Any]) -> None:
+    print(f"5. A/B: this = {c['this']}, other = {c['other']}")
+    print(f"   load average (1 min) {c['load_min']:.1f}-{c['load_max']:.1f}; decisions identical: {c['identical']}")
+    print(
+        table(
+            ["planner", "clock", "decisions", "p50 this", "p50 other", "ratio", "p95 this", "p95 other", "ratio"],
+            [
+                [
+                    r["planner"],
+                    r["clock"],
+                    str(r["decisions"]),
+                    f"{r['this_p50']:.3f}",
+                    f"{r['other_p50']:.3f}",
+                    f"{r['ratio_p50']:.2f}x",
+                    f"{r['this_p95']:.3f}",
+                    f"{r['other_p95']:.3f}",
+                    f"{r['ratio_p95']:.2f}x",
+                ]
+                for r in c["rows"]
+            ],
+        )
+    )
+
+
 # --- printing ----------------------------------------------------------------------------------------
 
 
@@ -323,12 +431,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-sweep", action="store_true", help="skip the budget sweep")
     parser.add_argument("--profile", action="store_true", help="also profile one fov_aware episode")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument(
+        "--compare", metavar="SRC", help="A/B decision time against the steakhouse package in folder SRC (only that)"
+    )
+    parser.add_argument("--repeats", type=int, default=1, help="--compare: passes over the layouts (default 1)")
+    parser.add_argument("--episode-worker", metavar="LAYOUT", help=argparse.SUPPRESS)
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.episode_worker:
+        print(json.dumps(episode_worker(args.episode_worker, args.runs, args.clock)))
+        return 0
     if args.runs < 1 or args.sweep_runs < 1:
         parser.error("--runs and --sweep-runs must be >= 1")
     layouts = [resolve_layout(n) for n in args.layout] if args.layout else sim_set()
     if not layouts:
         parser.error("no layouts: the simulation set is empty (is the repository's layouts/ folder there?)")
+    if args.compare:
+        result = compare(layouts, args.compare, args.runs, args.repeats)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print_compare(result)
+        return 0 if result["identical"] else 1
     if args.quick:
         layouts = layouts[:1]
         opts = Options(1, 1, 60, (1, 4), (2, 4), (5.0, 20.0))

@@ -6,6 +6,7 @@ The cache counters (`abstract_evals`, `cache_hits`) are left out of the hash: th
 work the caches saved, which a speed-up is meant to change, not what was decided.
 
     .venv/bin/python -m tests.agents.decision_record   # rewrites fixtures/planner_decisions.json
+    .venv/bin/python -m tests.agents.decision_record --print island_1   # prints them as JSON
 
 Regenerate the fixture only when the planner's decisions are meant to change (a semantics change
 on main), and say so in the commit.
@@ -58,7 +59,13 @@ def record(layouts: tuple[str, ...] = LAYOUTS, planners: tuple[str, ...] = PLANN
     return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args and args[0] == "--print":  # the episodes of the layouts named after it, as JSON
+        from steakhouse import _native
+
+        print(json.dumps({"mode": _native.mode(), "episodes": record(tuple(args[1:]) or LAYOUTS)}))
+        return 0
     FIXTURE.write_text(json.dumps(record(), indent=1) + "\n")
     print(f"wrote {FIXTURE}", file=sys.stderr)
     return 0

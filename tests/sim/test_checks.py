@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -9,6 +10,7 @@ import hypothesis.strategies as st
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from steakhouse import _native
 from steakhouse.agents.base import Budget, Decision
 from steakhouse.agents.context import kitchen
 from steakhouse.agents.registry import make_policy
@@ -64,21 +66,37 @@ def test_episode_determinism_check_passes() -> None:
 # --- the checkers catch broken promises ----------------------------------------------------------
 
 
+def ill_typed(make: Callable[[], WorldState]) -> WorldState | None:
+    """A state built with ill-typed fields, or None where WorldState refuses them: the
+    mypyc-compiled state classes check their field types (steakhouse/_native.py), so there an
+    ill-typed state cannot exist at all."""
+    try:
+        return make()
+    except TypeError:
+        assert _native.mode() == "compiled"
+        return None
+
+
 def test_check_state_catches_unhashable_and_lossy_states() -> None:
     s = initial_state(LAYOUTS["practice"])
     check_state(s)
-    with pytest.raises(CheckError, match="not hashable"):
-        check_state(replace(s, counters=[((1, 1), "onion")]))  # type: ignore[arg-type]
-    lossy = s.with_agent(0, replace(s.human, holding=("meat",)))  # type: ignore[arg-type]  # comes back a list
-    with pytest.raises(CheckError, match="JSON round trip changed the state"):
-        check_state(lossy)
+    unhashable = ill_typed(lambda: replace(s, counters=[((1, 1), "onion")]))  # type: ignore[arg-type]
+    if unhashable is not None:
+        with pytest.raises(CheckError, match="not hashable"):
+            check_state(unhashable)
+    # holding as a tuple comes back from JSON a list
+    lossy = ill_typed(lambda: s.with_agent(0, replace(s.human, holding=("meat",))))  # type: ignore[arg-type]
+    if lossy is not None:
+        with pytest.raises(CheckError, match="JSON round trip changed the state"):
+            check_state(lossy)
 
 
 def test_check_step_catches_a_result_that_is_not_a_valid_state() -> None:
     lay = LAYOUTS["practice"]
-    s = replace(initial_state(lay), counters=[])  # type: ignore[arg-type]
-    with pytest.raises(CheckError, match="not hashable"):
-        check_step_determinism(lay, s, (Action.STAY, Action.STAY))
+    s = ill_typed(lambda: replace(initial_state(lay), counters=[]))  # type: ignore[arg-type]
+    if s is not None:
+        with pytest.raises(CheckError, match="not hashable"):
+            check_step_determinism(lay, s, (Action.STAY, Action.STAY))
 
 
 class Forgetful:

@@ -45,7 +45,6 @@ the same rules and the same perception code, but is a separate object with its o
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -89,9 +88,7 @@ def subtask_options(
     the fixed order. Memoised per knowledge model: the planners ask it in their inner loops, and
     its inputs are a few short strings (the memo is bounded by the statuses a kitchen can have)."""
     key = (kb_values, holding, partner_holding, current)
-    memo = _OPTIONS.get(kitchen.knowledge)
-    if memo is None:
-        memo = _OPTIONS[kitchen.knowledge] = {}
+    memo = kitchen.knowledge.options_memo
     found = memo.get(key)
     if found is None:
         if len(memo) >= _OPTIONS_LIMIT:
@@ -100,7 +97,6 @@ def subtask_options(
     return found
 
 
-_OPTIONS: weakref.WeakKeyDictionary[object, dict[tuple, tuple[str, ...]]] = weakref.WeakKeyDictionary()
 _OPTIONS_LIMIT = 100_000
 
 

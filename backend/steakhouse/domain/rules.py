@@ -34,6 +34,10 @@ class Event:
     obj: str | None = None
     pos: Pos | None = None
 
+    def __reduce__(self) -> tuple[type[Event], tuple[str, int | None, str | None, Pos | None]]:
+        # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
+        return (Event, (self.kind, self.agent, self.obj, self.pos))
+
 
 def event_to_dict(event: Event) -> dict[str, Any]:
     return {
@@ -61,30 +65,33 @@ def _set(values: tuple[int | None, ...], i: int, value: int | None) -> tuple[int
 
 
 def _move(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[AgentState, AgentState]:
-    agents = list(state.agents)
-    proposed: list[Pos] = []
-    for i, action in enumerate(actions):
-        agent = agents[i]
-        if action in DIRECTIONS:
-            d = DIRECTIONS[action]
-            target = (agent.pos[0] + d[0], agent.pos[1] + d[1])
-            agents[i] = AgentState(agent.pos, d, agent.holding)
-            proposed.append(target if layout.walkable(target) else agent.pos)
-        else:
-            proposed.append(agent.pos)
-    h0, r0 = state.human.pos, state.robot.pos
-    if proposed[0] == r0 and proposed[1] == h0:  # swap
-        proposed = [h0, r0]
+    # Both agents written out (no per-call lists): every rollout step of the planners comes here.
+    human, robot = state.agents
+    h0, r0 = human.pos, robot.pos
+    hf, rf = human.facing, robot.facing
+    hp, rp = h0, r0
+    floor = layout.walkable
+    d = DIRECTIONS.get(actions[0])
+    if d is not None:
+        hf = d
+        target = (h0[0] + d[0], h0[1] + d[1])
+        if floor(target):
+            hp = target
+    d = DIRECTIONS.get(actions[1])
+    if d is not None:
+        rf = d
+        target = (r0[0] + d[0], r0[1] + d[1])
+        if floor(target):
+            rp = target
+    if hp == r0 and rp == h0:  # swap
+        hp, rp = h0, r0
     # Same destination: whoever moved is held back; repeat since a revert can cause a new clash.
-    while proposed[0] == proposed[1]:
-        if proposed[0] != h0:
-            proposed[0] = h0
-        if proposed[1] != r0:
-            proposed[1] = r0
-    return (
-        AgentState(proposed[0], agents[0].facing, agents[0].holding),
-        AgentState(proposed[1], agents[1].facing, agents[1].holding),
-    )
+    while hp == rp:
+        if hp != h0:
+            hp = h0
+        if rp != r0:
+            rp = r0
+    return AgentState(hp, hf, human.holding), AgentState(rp, rf, robot.holding)
 
 
 def _interact(layout: Layout, state: WorldState, who: int, events: list[Event]) -> WorldState:

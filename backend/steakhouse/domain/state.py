@@ -61,6 +61,11 @@ class AgentState:
     def faced(self) -> Pos:
         return (self.pos[0] + self.facing[0], self.pos[1] + self.facing[1])
 
+    def __reduce__(self) -> tuple[type[AgentState], tuple[Pos, Pos, str | None]]:
+        # Pickled by its constructor (the planner workers' pipes): a frozen class compiled by
+        # mypyc (steakhouse/_native.py) cannot be restored attribute by attribute.
+        return (AgentState, (self.pos, self.facing, self.holding))
+
     def to_dict(self) -> dict[str, Any]:
         return {"pos": list(self.pos), "facing": list(self.facing), "holding": self.holding}
 
@@ -109,6 +114,13 @@ class WorldState:
             if p == pos:
                 return obj
         return None
+
+    def __reduce__(self) -> tuple[type[WorldState], tuple[Any, ...]]:
+        # Pickled by its constructor, as AgentState.
+        return (
+            WorldState,
+            (self.tick, self.agents, self.grills, self.boards, self.sinks, self.counters, self.delivered, self.orders),
+        )
 
     def with_agent(self, index: int, agent: AgentState) -> WorldState:
         agents = (agent, self.agents[1]) if index == HUMAN else (self.agents[0], agent)

@@ -27,6 +27,10 @@ class SubtaskSpec:
     needs: str | None  # object the agent must hold to start it; None = empty hands; "*" = anything
     gives: str | None  # what the agent holds when it is done ("" = unchanged)
 
+    def __reduce__(self) -> tuple[type[SubtaskSpec], tuple[str, str, str | None, str | None]]:
+        # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
+        return (SubtaskSpec, (self.name, self.station, self.needs, self.gives))
+
 
 SPECS: dict[str, SubtaskSpec] = {
     s.name: s

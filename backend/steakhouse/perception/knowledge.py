@@ -22,6 +22,7 @@ from steakhouse.domain.state import HUMAN, ROBOT, WorldState
 from steakhouse.perception.fov import FovTable
 
 ROBOT_VAR = "robot_holding"
+UPDATE_LIMIT = 20_000  # memoised KB updates per model (each holds one KB): bounded for a long-running worker
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,10 @@ class KbVariable:
     kind: str  # grill | board | sink | robot
     pos: Pos | None  # station position; None for the robot (it moves)
     index: int  # station index within its kind
+
+    def __reduce__(self) -> tuple[type[KbVariable], tuple[str, str, Pos | None, int]]:
+        # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
+        return (KbVariable, (self.key, self.kind, self.pos, self.index))
 
 
 def variables(layout: Layout) -> tuple[KbVariable, ...]:
@@ -81,6 +86,10 @@ class KnowledgeBase:
     seen: tuple[str | None, ...]  # status being watched (None: not in view last tick)
     streak: tuple[int, ...]  # consecutive ticks `seen` has been watched
 
+    def __reduce__(self) -> tuple[type[KnowledgeBase], tuple[tuple[str, ...], tuple[str | None, ...], tuple[int, ...]]]:
+        # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
+        return (KnowledgeBase, (self.values, self.seen, self.streak))
+
     def to_dict(self, vars_: tuple[KbVariable, ...]) -> dict[str, Any]:
         return {v.key: val for v, val in zip(vars_, self.values, strict=True)}
 
@@ -104,6 +113,9 @@ class KnowledgeModel:
         # The robot variable is last (variables() appends it); stations have fixed positions.
         self._station_index = {v.pos: i for i, v in enumerate(self.vars) if v.pos is not None}
         self._station_views: dict[tuple[Pos, Pos], tuple[bool, ...]] = {}
+        self._update_memo: dict[tuple, KnowledgeBase] = {}
+        # human_model.subtask_options' answers for this model (it lives as long as the model).
+        self.options_memo: dict[tuple, tuple[str, ...]] = {}
 
     def statuses(self, state: WorldState) -> tuple[str, ...]:
         # world_status of every variable, in vars order (grills, boards, sinks by index, then the
@@ -129,16 +141,25 @@ class KnowledgeModel:
         """The KB after the human observes `state` (the world right after a step with `events`)."""
         world = self.statuses(state)
         human = state.human
-        shown = self._stations_in_view(human.pos, human.facing)
         robot_seen = state.robot.pos in self.fov.tiles(human.pos, human.facing)
-        view = tuple([w if seen else None for w, seen in zip(world, (*shown, robot_seen), strict=True)])
-        known = None
+        changed = -1  # the station the human's own interaction just changed (known at once)
         for e in events:
             if e.agent == HUMAN and e.pos is not None:
                 i = self._station_index.get(e.pos)
                 if i is not None:
-                    known = {i: world[i]}
-        return self.see(kb, view, known)
+                    changed = i
+        # The result is a function of this key alone; rollouts that differ only in where the
+        # robot is (out of view) ask the same update again and again.
+        key = (kb, world, human.pos, human.facing, robot_seen, changed)
+        memo = self._update_memo
+        found = memo.get(key)
+        if found is None:
+            shown = self._stations_in_view(human.pos, human.facing)
+            view = tuple([w if seen else None for w, seen in zip(world, (*shown, robot_seen), strict=True)])
+            if len(memo) >= UPDATE_LIMIT:
+                memo.clear()
+            found = memo[key] = self.see(kb, view, None if changed < 0 else {changed: world[changed]})
+        return found
 
     def _stations_in_view(self, pos: Pos, facing: Pos) -> tuple[bool, ...]:
         """Which station variables (all but the robot, in vars order) the human sees from here."""

@@ -49,19 +49,50 @@ class _Node:
     """What a rollout step from (state, KB, modelled human subtask, robot plan, perfect_human)
     needs, all pure functions of that key: both agents' action plans (subtasks.action_plan,
     the robot's made when first needed) and, per pair of actions, the step's outcome (state after, KB after, the
-    modelled human's subtask after, the step's reward less its cost). Rollouts that share a
-    prefix (the same first steps in every round, or under every continuation) share it."""
+    modelled human's subtask after, the step's reward less its cost, and the node of the state
+    after, linked when a rollout first goes on from it). Rollouts that share a prefix (the same
+    first steps in every round, or under every continuation) share it, and walk it along the
+    links without hashing a state again."""
 
     __slots__ = ("after", "human", "robot")
 
     def __init__(self, human: subtasks.ActionPlan) -> None:
         self.human = human
         self.robot: subtasks.ActionPlan | None = None
-        self.after: dict[tuple[Action, Action], tuple[WorldState, KnowledgeBase, str, float]] = {}
+        self.after: dict[tuple[Action, Action], _Edge] = {}
+
+
+class _Edge:
+    """One step's outcome from a node (see _Node); `node` is the node of the state after, None
+    until a rollout goes on from there."""
+
+    __slots__ = ("gain", "kb", "node", "state", "subtask")
+
+    def __init__(self, state: WorldState, kb: KnowledgeBase, subtask: str, gain: float) -> None:
+        self.state, self.kb, self.subtask, self.gain = state, kb, subtask, gain
+        self.node: _Node | None = None
 
 
 StepMemo = dict[tuple, _Node]
 MEMO_LIMIT = 5_000  # nodes hold states and KBs (a decision makes a few hundred): keeps a worker small
+
+
+def _node(
+    kitchen: Kitchen,
+    memo: StepMemo,
+    state: WorldState,
+    kb: KnowledgeBase,
+    subtask: str,
+    robot_plan: str,
+    perfect_human: bool,
+) -> _Node:
+    key = (state, kb, subtask, robot_plan, perfect_human)
+    node = memo.get(key)
+    if node is None:
+        if len(memo) >= MEMO_LIMIT:
+            memo.clear()
+        node = memo[key] = _Node(subtasks.action_plan(kitchen.layout, kitchen.paths, state, HUMAN, subtask))
+    return node
 
 
 def rollout(
@@ -84,13 +115,10 @@ def rollout(
     action_plan, draw = subtasks.action_plan, subtasks.draw_action
     gamma = cfg.gamma
     total, disc = 0.0, 1.0
-    for planned in actions:
-        key = (state, kb, subtask, robot_plan, perfect_human)
-        node = memo.get(key)
-        if node is None:
-            if len(memo) >= MEMO_LIMIT:
-                memo.clear()
-            node = memo[key] = _Node(action_plan(layout, paths, state, HUMAN, subtask))
+    node = _node(kitchen, memo, state, kb, subtask, robot_plan, perfect_human) if actions else None
+    last = len(actions) - 1
+    for i, planned in enumerate(actions):
+        assert node is not None
         # The robot's draws come first, then the human's (as subtasks.next_action for each).
         if planned is None:
             if node.robot is None:
@@ -100,13 +128,18 @@ def rollout(
             robot_action = planned
         human_action = draw(node.human, rng)
         pair = (human_action, robot_action)
-        found = node.after.get(pair)
-        if found is None:
-            found = _step(kitchen, cfg, state, kb, perfect_human, subtask, human_action, robot_action)
-            node.after[pair] = found
-        state, kb, subtask, gain = found
-        total += disc * gain
+        edge = node.after.get(pair)
+        if edge is None:
+            edge = node.after[pair] = _Edge(
+                *_step(kitchen, cfg, state, kb, perfect_human, subtask, human_action, robot_action)
+            )
+        state, kb, subtask = edge.state, edge.kb, edge.subtask
+        total += disc * edge.gain
         disc *= gamma
+        if i < last:
+            if edge.node is None:
+                edge.node = _node(kitchen, memo, state, kb, subtask, robot_plan, perfect_human)
+            node = edge.node
     return RolloutEnd(state, kb, subtask, total, disc)
 
 

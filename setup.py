@@ -1,0 +1,93 @@
+"""Builds the planner's hot modules with mypyc (backend/steakhouse/_native.py lists them and
+explains the guard). Everything else is in pyproject.toml.
+
+The compiled modules are optional: with STEAKHOUSE_PURE=1, without a C compiler, or when mypyc
+fails, the package installs as pure Python (the same decisions, slower) and says so.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from pathlib import Path
+
+from setuptools import setup
+from setuptools.command.build_ext import build_ext
+
+HERE = Path(__file__).resolve().parent
+BACKEND = HERE / "backend"
+RECORD = "_native.json"
+
+
+def compiled_sources() -> tuple[str, ...]:
+    native = BACKEND / "steakhouse" / "_native.py"
+    if not native.exists():  # a dependency-only install (the Dockerfile's first layer)
+        return ()
+    scope: dict = {"__file__": str(native), "__name__": "_native"}
+    # Run standalone (it defines names and imports only the standard library): COMPILED is read.
+    exec(compile(native.read_text(), str(native), "exec"), scope)
+    return tuple(s for s in scope["COMPILED"] if (BACKEND / s).exists())
+
+
+def say(message: str) -> None:
+    print(f"steakhouse setup: {message}", file=sys.stderr, flush=True)
+
+
+class NativeBuild(build_ext):
+    """build_ext that falls back to pure Python when the C build fails, and records the hashes of
+    the sources it compiled next to the extensions (the guard in _native.py checks them)."""
+
+    def run(self) -> None:
+        try:
+            super().run()
+        except Exception as exc:  # no compiler, no Python headers, a mypyc error: stay pure Python
+            say(f"compiling the planner modules failed ({type(exc).__name__}: {exc}); installing pure Python")
+            self.extensions = []
+            return
+        record = {"sources": {s: hashlib.sha256((BACKEND / s).read_bytes()).hexdigest() for s in SOURCES}}
+        targets = {Path(self.build_lib) / "steakhouse"}
+        if self.inplace or getattr(self, "editable_mode", False):
+            targets.add(BACKEND / "steakhouse")
+        for folder in targets:
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / RECORD).write_text(json.dumps(record, indent=1) + "\n")
+        say(f"compiled {len(SOURCES)} planner modules with mypyc")
+
+    def get_outputs(self) -> list[str]:
+        outputs = super().get_outputs()
+        if self.extensions:
+            outputs.append(str(Path(self.build_lib) / "steakhouse" / RECORD))
+        return outputs
+
+
+def extensions() -> list:
+    if os.environ.get("STEAKHOUSE_PURE") == "1":
+        say("STEAKHOUSE_PURE=1: pure Python, nothing compiled")
+        return []
+    if not SOURCES:
+        return []
+    try:
+        from mypyc.build import mypycify
+    except ImportError:
+        say("mypyc is not installed: pure Python, nothing compiled")
+        return []
+    cwd = os.getcwd()
+    os.chdir(HERE)  # mypyc names each module by its path (backend/ holds no __init__.py)
+    try:
+        return mypycify(
+            ["--config-file", "pyproject.toml", *(f"backend/{s}" for s in SOURCES)],
+            opt_level="3",
+            group_name="steakhouse_native",
+            target_dir="build/mypyc",
+        )
+    except BaseException as exc:  # mypyc exits on type errors: stay pure Python
+        say(f"mypyc could not compile the planner modules ({type(exc).__name__}: {exc}); pure Python")
+        return []
+    finally:
+        os.chdir(cwd)
+
+
+SOURCES = compiled_sources()
+setup(ext_modules=extensions(), cmdclass={"build_ext": NativeBuild})
