@@ -12,21 +12,9 @@ from steakhouse.bots.participant import HTTP_RETRY_DEFAULT_S, BotReport, ModelPa
 
 from tests.utils.db import fresh_database
 from tests.utils.server import live_server
+from tests.utils.studies import one_trial_study
 
-SHORT_STUDY = """
-slug = "short"
-title = "Retry test"
-horizon = 12
-consent = "Retry test."
-instructions = "Retry test."
-[factors]
-planner = ["greedy"]
-layout = ["island_1"]
-[questionnaire]
-preset = "none"
-[completion]
-code = "SHORT-DONE"
-"""
+SHORT_STUDY = one_trial_study("short").replace("horizon = 100000", "horizon = 12")
 
 
 def test_bots_refused_at_entry_wait_retry_after_and_finish(tmp_path: Path) -> None:
@@ -45,7 +33,7 @@ def test_bots_refused_at_entry_wait_retry_after_and_finish(tmp_path: Path) -> No
 
         reports = asyncio.run(everyone())
     assert [r.error for r in reports] == [None, None, None]
-    assert [r.completion_code for r in reports] == ["SHORT-DONE"] * 3
+    assert [r.completion_code for r in reports] == ["SHORT-OK"] * 3
     # One token a second for three entries at once: two of them were told to wait, at least once.
     assert sum(r.http_retries for r in reports) >= 2
 

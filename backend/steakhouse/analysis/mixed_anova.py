@@ -29,11 +29,10 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from steakhouse.analysis.models import EffectResult, finite
+from steakhouse.analysis.models import EffectResult
 from steakhouse.analysis.prepare import AnalysisInputError, CellMeans
-from steakhouse.analysis.rm_anova import contrast_matrix, effect_terms
+from steakhouse.analysis.rm_anova import contrast_matrix, effect_row, effect_terms
 
 
 def _effect_coded(values: pd.Series, levels: list[str]) -> np.ndarray:
@@ -133,26 +132,5 @@ def mixed_anova(cells: CellMeans) -> dict[str, EffectResult]:
         w = tuple(i for i in term if i < offset)
         b = tuple(i - offset for i in term if i >= offset)
         ss, ss_error, eps, df1, df2 = raw[(w, b)]
-        if ss_error == 0.0:
-            f_value = p_value = eps = math.nan
-        elif ss == 0.0:
-            f_value, p_value = 0.0, 1.0
-        else:
-            f_value = (ss / df1) / (ss_error / df2)
-            p_value = float(stats.f.sf(f_value, df1, df2))
-        np2 = ss / (ss + ss_error) if ss + ss_error > 0 else math.nan
-        ng2 = ss / (ss + all_errors) if ss + all_errors > 0 else math.nan
-        p_gg = stats.f.sf(f_value, eps * df1, eps * df2) if np.isfinite(eps) else math.nan
-        results[":".join(names[i] for i in term)] = EffectResult(
-            df1=df1,
-            df2=df2,
-            F=finite(f_value),
-            p=finite(p_value),
-            eps_gg=finite(eps),
-            p_gg=finite(p_gg),
-            np2=finite(np2),
-            ng2=finite(ng2),
-            SS=ss,
-            SS_error=ss_error,
-        )
+        results[":".join(names[i] for i in term)] = effect_row(ss, ss_error, eps, df1, df2, all_errors)
     return results

@@ -64,6 +64,32 @@ def _denoise(value: float, noise: float) -> float:
     return 0.0 if value <= noise else value
 
 
+def effect_row(ss: float, ss_error: float, eps: float, df1: float, df2: float, all_errors: float) -> EffectResult:
+    """One table row from its sums of squares: F, p, the GG-corrected p, partial and generalised
+    eta squared (`all_errors`: every error stratum's SS, subjects included; Olejnik & Algina
+    2003 with every factor manipulated)."""
+    if ss_error == 0.0:  # no error variance: F is 0/0 or infinite, neither is reportable
+        f_value = p_value = eps = math.nan
+    elif ss == 0.0:  # equal means: exactly F = 0
+        f_value, p_value = 0.0, 1.0
+    else:
+        f_value = (ss / df1) / (ss_error / df2)
+        p_value = float(stats.f.sf(f_value, df1, df2))
+    p_gg = stats.f.sf(f_value, eps * df1, eps * df2) if np.isfinite(eps) else math.nan
+    return EffectResult(
+        df1=df1,
+        df2=df2,
+        F=finite(f_value),
+        p=finite(p_value),
+        eps_gg=finite(eps),
+        p_gg=finite(p_gg),
+        np2=finite(_ratio(ss, ss + ss_error)),
+        ng2=finite(_ratio(ss, ss + all_errors)),
+        SS=ss,
+        SS_error=ss_error,
+    )
+
+
 def rm_anova(cells: CellMeans) -> dict[str, EffectResult]:
     """The ANOVA table of a complete CellMeans, keyed `A`, `B`, `A:B`, … (DESIGN.md)."""
     y = cells.wide.to_numpy(dtype=float)
@@ -94,26 +120,7 @@ def rm_anova(cells: CellMeans) -> dict[str, EffectResult]:
     for term in terms:
         ss_effect, ss_error, eps, contrasts = ss[term]
         df1, df2 = float(contrasts), float((n - 1) * contrasts)
-        if ss_error == 0.0:  # no error variance: F is 0/0 or infinite, neither is reportable
-            f_value = p_value = eps = math.nan
-        elif ss_effect == 0.0:  # equal means: exactly F = 0
-            f_value, p_value = 0.0, 1.0
-        else:
-            f_value = (ss_effect / df1) / (ss_error / df2)
-            p_value = float(stats.f.sf(f_value, df1, df2))
-        np2 = _ratio(ss_effect, ss_effect + ss_error)
-        ng2 = _ratio(ss_effect, ss_effect + ss_all_errors + ss_subjects)
-        p_gg = stats.f.sf(f_value, eps * df1, eps * df2) if np.isfinite(eps) else math.nan
-        results[effect_name(cells.factors, term)] = EffectResult(
-            df1=df1,
-            df2=df2,
-            F=finite(f_value),
-            p=finite(p_value),
-            eps_gg=finite(eps),
-            p_gg=finite(p_gg),
-            np2=finite(np2),
-            ng2=finite(ng2),
-            SS=ss_effect,
-            SS_error=ss_error,
+        results[effect_name(cells.factors, term)] = effect_row(
+            ss_effect, ss_error, eps, df1, df2, ss_all_errors + ss_subjects
         )
     return results

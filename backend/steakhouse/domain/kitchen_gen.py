@@ -22,19 +22,10 @@ from collections import deque
 import numpy as np
 
 from steakhouse.domain import tiles
-from steakhouse.domain.layout import DEFAULTS, NEIGHBOURS, Layout, Pos, parse_layout
+from steakhouse.domain.layout import DEFAULTS, NEIGHBOURS, REQUIRED_STATIONS, Layout, Pos, parse_layout
 from steakhouse.domain.seeding import make_rng
 
 FAMILY = "generated"
-_STATIONS = (
-    tiles.ONION_DISPENSER,
-    tiles.MEAT_DISPENSER,
-    tiles.PLATE_DISPENSER,
-    tiles.SINK,
-    tiles.BOARD,
-    tiles.GRILL,
-    tiles.SERVING,
-)
 _EXTRA = ((tiles.GRILL, 0.25), (tiles.BOARD, 0.25))
 _MIN_START_DISTANCE = 3
 
@@ -127,7 +118,7 @@ def generate_grid(seed: int) -> list[str]:
         if ch == tiles.COUNTER and _faces_floor(grid, (x, y))
     ]
     # The room's corners face no floor; every other wall and island counter can hold a station.
-    stations = list(_STATIONS) + [ch for ch, p in _EXTRA if rng.random() < p]
+    stations = list(REQUIRED_STATIONS) + [ch for ch, p in _EXTRA if rng.random() < p]
     chosen = rng.choice(len(counters), size=len(stations), replace=False)
     for ch, index in zip(stations, chosen, strict=True):
         x, y = counters[int(index)]

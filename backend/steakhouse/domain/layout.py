@@ -22,7 +22,7 @@ Pos = tuple[int, int]  # (x, y): x = column, y = row, y grows downward
 
 DEFAULTS: dict[str, int] = {"orders": 4, "cook_time": 10, "chop_time": 2, "wash_time": 2, "horizon": 400}
 _ALLOWED_KEYS = frozenset({"name", "family", "description", "grid", "sim_set", *DEFAULTS})
-_REQUIRED_STATIONS = (
+REQUIRED_STATIONS = (
     tiles.ONION_DISPENSER,
     tiles.MEAT_DISPENSER,
     tiles.PLATE_DISPENSER,
@@ -196,7 +196,7 @@ def parse_layout(data: dict[str, Any], source: str = "<layout>") -> Layout:
         for pos in found[1:]:
             fail(f"duplicate {who} start '{ch}'", pos[1] + 1, pos[0] + 1)
     present = {ch for row in rows for ch in row}
-    for ch in _REQUIRED_STATIONS:
+    for ch in REQUIRED_STATIONS:
         if ch not in present:
             fail(f"missing station: {tiles.STATION_NAMES[ch]} ('{ch}')")
     if problems:
