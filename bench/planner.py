@@ -247,7 +247,14 @@ def episode_worker(layout_name: str, seeds: int, runs_clock: str) -> dict[str, A
     clock = time.thread_time if runs_clock == "cpu" else time.perf_counter
     layout = resolve_layout(layout_name)
     k = kitchen(layout)
-    out: dict[str, Any] = {"steakhouse": os.path.dirname(steakhouse.__file__), "episodes": []}
+    try:
+        from steakhouse import _native
+
+        mode = _native.mode()
+    except ImportError:  # a tree from before the compiled modules
+        mode = "pure"
+    where = f"{os.path.dirname(steakhouse.__file__)} ({mode})"
+    out: dict[str, Any] = {"steakhouse": where, "episodes": []}
     for planner in COMPARE_PLANNERS:
         policy = make_policy(planner, k, {})
         for seed in range(seeds):
@@ -264,7 +271,9 @@ def _run_side(src: str | None, layout: str, runs: int, clock: str) -> dict[str, 
     if src is not None:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.abspath(src), env.get("PYTHONPATH")) if p)
     cmd = [sys.executable, os.path.abspath(__file__), "--episode-worker", layout, "--runs", str(runs), "--clock", clock]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if done.returncode:
+        raise SystemExit(f"worker {' '.join(cmd)} failed:\n{done.stderr}")
     return json.loads(done.stdout)
 
 

@@ -61,6 +61,18 @@ class AgentState:
     def faced(self) -> Pos:
         return (self.pos[0] + self.facing[0], self.pos[1] + self.facing[1])
 
+    # Equality and hash written out (the same as the dataclass's: field by field, the hash of the
+    # fields' tuple), so that the compiled class (steakhouse/_native.py) runs them as C: the
+    # planners' memos hash and compare states at every rollout step.
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not AgentState:
+            return NotImplemented
+        assert isinstance(other, AgentState)
+        return self.pos == other.pos and self.facing == other.facing and self.holding == other.holding
+
+    def __hash__(self) -> int:
+        return hash((self.pos, self.facing, self.holding))
+
     def __reduce__(self) -> tuple[type[AgentState], tuple[Pos, Pos, str | None]]:
         # Pickled by its constructor (the planner workers' pipes): a frozen class compiled by
         # mypyc (steakhouse/_native.py) cannot be restored attribute by attribute.
@@ -114,6 +126,26 @@ class WorldState:
             if p == pos:
                 return obj
         return None
+
+    def __eq__(self, other: object) -> bool:  # as AgentState's
+        if other.__class__ is not WorldState:
+            return NotImplemented
+        assert isinstance(other, WorldState)
+        return (
+            self.tick == other.tick
+            and self.agents == other.agents
+            and self.grills == other.grills
+            and self.boards == other.boards
+            and self.sinks == other.sinks
+            and self.counters == other.counters
+            and self.delivered == other.delivered
+            and self.orders == other.orders
+        )
+
+    def __hash__(self) -> int:
+        return hash(
+            (self.tick, self.agents, self.grills, self.boards, self.sinks, self.counters, self.delivered, self.orders)
+        )
 
     def __reduce__(self) -> tuple[type[WorldState], tuple[Any, ...]]:
         # Pickled by its constructor, as AgentState.

@@ -86,6 +86,15 @@ class KnowledgeBase:
     seen: tuple[str | None, ...]  # status being watched (None: not in view last tick)
     streak: tuple[int, ...]  # consecutive ticks `seen` has been watched
 
+    def __eq__(self, other: object) -> bool:  # as AgentState's (domain/state.py)
+        if other.__class__ is not KnowledgeBase:
+            return NotImplemented
+        assert isinstance(other, KnowledgeBase)
+        return self.values == other.values and self.seen == other.seen and self.streak == other.streak
+
+    def __hash__(self) -> int:
+        return hash((self.values, self.seen, self.streak))
+
     def __reduce__(self) -> tuple[type[KnowledgeBase], tuple[tuple[str, ...], tuple[str | None, ...], tuple[int, ...]]]:
         # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
         return (KnowledgeBase, (self.values, self.seen, self.streak))
