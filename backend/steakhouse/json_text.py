@@ -1,6 +1,10 @@
 """Compact JSON text for the hot paths: every frame a socket sends and every tick row the
 database stores (5 Hz for every live trial).
 
+`fragment` encodes a value once, for a JSON column: a tick row waits in memory for its flush as
+one bytes object, not a tree of dicts and lists for the garbage collector to walk again and
+again, and the database write copies it as it is.
+
 orjson writes the same JSON as `json.dumps(value, separators=(",", ":"))` for the values these
 paths carry, about ten times faster (measured: a participant frame 8 µs against 60 µs); for a
 value it cannot write (an int beyond 64 bits, a type it does not know) the standard library
@@ -32,3 +36,8 @@ def dumps(value: Any, *, default: Callable[[Any], Any] | None = None) -> str:
         return orjson.dumps(value, default=default, option=_OPTIONS).decode()
     except TypeError:
         return json.dumps(value, separators=(",", ":"), default=default)
+
+
+def fragment(value: Any, *, default: Callable[[Any], Any] | None = None) -> orjson.Fragment:
+    """`value` encoded now, for a JSON column or a larger document: `dumps` copies it verbatim."""
+    return orjson.Fragment(dumps(value, default=default))

@@ -105,3 +105,17 @@ def test_a_database_that_is_down_still_raises_and_quarantines_nothing(tmp_path: 
     finally:
         db.dispose()
     assert not (tmp_path / "quarantine").exists()
+
+
+def test_a_row_encoded_at_its_tick_is_kept_as_its_json(tmp_path: Path) -> None:
+    """The game loop hands over each row's payload already encoded (json_text.fragment): the
+    quarantine file has the row itself, not the wrapper's repr."""
+    from steakhouse.json_text import fragment
+    from steakhouse.server.game.quarantine import Quarantine
+
+    quarantine = Quarantine(tmp_path / "q")
+    row = {"tick": 7, "payload": fragment({"tick": 7, "kb": {"grill_0": "empty"}, "fov": [[1, 2]]})}
+    path = quarantine.keep("t_z", [row], lease_epoch=3, error=ValueError("refused"))
+    (line,) = [json.loads(text) for text in path.read_text().splitlines()]
+    assert line["row"] == {"tick": 7, "payload": {"tick": 7, "kb": {"grill_0": "empty"}, "fov": [[1, 2]]}}
+    assert line["lease_epoch"] == 3 and "ValueError: refused" in line["error"]

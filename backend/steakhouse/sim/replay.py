@@ -18,10 +18,10 @@ from typing import Any
 from steakhouse.agents.context import Kitchen
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event
-from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import HUMAN, Action, WorldState, chain_digest, initial_state
 from steakhouse.perception.knowledge import KnowledgeBase
 from steakhouse.sim.cells import as_bool, as_float, as_int, as_json, as_text
+from steakhouse.sim.lazy_rng import lazy_rng
 from steakhouse.sim.tick import Tick, advance
 
 
@@ -70,7 +70,7 @@ class ReplayResult:
 
 def human_action_for(kitchen: Kitchen, state: WorldState, seed: int, subtask: str) -> Action:
     """The action the human's subtask produces at this state (what the trial applied)."""
-    rng = make_rng(seed, "human", state.tick)
+    rng = lazy_rng(seed, "human", state.tick)  # make_rng's, built only if a draw is needed
     return subtasks.next_action(kitchen.layout, kitchen.paths, state, HUMAN, subtask, rng)
 
 

@@ -9,7 +9,6 @@ the next decision request (due just before the next tick), the masked frame out.
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -26,16 +25,6 @@ from steakhouse.store.leases import Lease
 from steakhouse.store.trials import FINISHED
 
 log = logging.getLogger(__name__)
-
-
-def _jsonable(value: Any) -> Any:
-    """`value` if the database can store it as JSON, else its JSON form with str() for what
-    JSON lacks (a planner's info may carry anything)."""
-    try:
-        json_text.dumps(value)
-        return value
-    except (TypeError, ValueError):
-        return json.loads(json_text.dumps(value, default=str))
 
 
 @dataclass
@@ -60,7 +49,7 @@ class LiveTrial:
     task: asyncio.Task[None] | None = None
     grace: asyncio.Task[None] | None = None
     pending: PendingDecision | None = None
-    rows: list[dict[str, Any]] = field(default_factory=list)
+    rows: list[dict[str, Any]] = field(default_factory=list)  # unsaved: {"tick", "payload": encoded}
     next_at: float = 0.0  # when the next tick is due (time.monotonic())
     generation: int = 0  # bumped per tick-loop start, so a stale loop stops
     deadline_misses: int = 0
@@ -111,8 +100,9 @@ class LiveTrial:
         if robot.deadline_miss:
             self.deadline_misses += 1
         row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
-        row["robot_info"] = _jsonable(row["robot_info"])
-        self.rows.append({"tick": row["tick"], "payload": row})
+        # Encoded now (str() for what JSON lacks: a planner's info may carry anything); the row
+        # waits for the flush as one bytes object (json_text.fragment).
+        self.rows.append({"tick": row["tick"], "payload": json_text.fragment(row, default=str)})
         self.last_decision = {k: row[k] for k in ("planner_ms", "planner_compute_ms", "deadline_miss", "fallback")}
         if not runner.over:
             self.request_decision(pool, deadline=self.next_at + self.period - self.margin)

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import orjson
 from sqlalchemy.exc import DBAPIError, DisconnectionError, InterfaceError, OperationalError, StatementError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 
@@ -40,6 +41,14 @@ def is_data_error(exc: BaseException) -> bool:
     return isinstance(exc, (StatementError, TypeError, ValueError))
 
 
+def _plain(value: Any) -> Any:
+    """What json.dumps cannot write: a payload encoded at its tick (json_text.fragment) as its
+    JSON, anything else as its repr."""
+    if isinstance(value, orjson.Fragment):
+        return orjson.loads(orjson.dumps(value))
+    return repr(value)
+
+
 class Quarantine:
     """The folder of refused rows, and how many rows went there in this process."""
 
@@ -56,7 +65,7 @@ class Quarantine:
         lines = [
             json.dumps(
                 {"trial_id": trial_id, "lease_epoch": lease_epoch, "quarantined_at": at, "error": reason, "row": row},
-                default=repr,
+                default=_plain,
                 allow_nan=True,
             )
             for row in rows

@@ -28,13 +28,13 @@ from typing import Any
 from steakhouse.agents.context import Kitchen
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event, event_from_dict, event_to_dict
-from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import ROBOT, Action, WorldState, initial_state, state_digest
 from steakhouse.perception.fov import FovTable, fov_table
 from steakhouse.perception.knowledge import KnowledgeBase
 from steakhouse.server.game import memory_codec
 from steakhouse.server.game.frames import admin_frame, participant_frame
 from steakhouse.server.game.messages import MessageError
+from steakhouse.sim.lazy_rng import lazy_rng
 from steakhouse.sim.replay import human_action_for, replay
 from steakhouse.sim.tick import advance
 
@@ -170,7 +170,7 @@ class TrialRunner:
             return RobotMove(result.action, False, planner_ms, result.compute_ms, None, self.robot_info)
         if self.robot_subtask is not None:
             k = self.kitchen
-            rng = make_rng(self.seed, "robot", self.state.tick)
+            rng = lazy_rng(self.seed, "robot", self.state.tick)  # make_rng's, built only if drawn from
             action = subtasks.next_action(k.layout, k.paths, self.state, ROBOT, self.robot_subtask, rng)
             return RobotMove(action, True, None, None, "last_plan", {}, error)
         return RobotMove(Action.STAY, True, None, None, "stay", {}, error)
