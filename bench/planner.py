@@ -24,14 +24,16 @@ cost per layout, and how the task time changes as the planner's budget shrinks.
    time. Prints p50 / p95 of each side, their ratio, the load average, and whether every
    episode's digest and robot actions agree (the decisions must be identical).
 
-Peak RSS (resource.getrusage) is printed at the end. Figures depend on the machine and its load;
-nothing is asserted here (tests never time anything).
+Every part runs with the planner workers' garbage-collector thresholds (agents/gc_policy.py;
+`--gc default` for CPython's). Peak RSS (resource.getrusage) is printed at the end. Figures
+depend on the machine and its load; nothing is asserted here (tests never time anything).
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import gc
 import io
 import itertools
 import json
@@ -239,6 +241,17 @@ def profile(layout: Layout, horizon: int | None) -> str:
 COMPARE_PLANNERS = ("fov_aware", "baseline")
 
 
+def set_gc(policy: str) -> None:
+    """`planner`: the planner workers' collector thresholds (agents/gc_policy.py; the same numbers
+    for a tree from before them), `default`: CPython's."""
+    if policy == "planner":
+        try:
+            from steakhouse.agents.gc_policy import PLANNER_GC_THRESHOLDS as thresholds
+        except ImportError:
+            thresholds = (50_000, 20, 20)
+        gc.set_threshold(*thresholds)
+
+
 def episode_worker(layout_name: str, seeds: int, runs_clock: str) -> dict[str, Any]:
     """One side of --compare: the episodes of one layout, each decision timed by `runs_clock`
     (thread CPU or wall); prints nothing but the JSON result."""
@@ -266,18 +279,19 @@ def episode_worker(layout_name: str, seeds: int, runs_clock: str) -> dict[str, A
     return out
 
 
-def _run_side(src: str | None, layout: str, runs: int, clock: str) -> dict[str, Any]:
+def _run_side(src: str | None, layout: str, runs: int, clock: str, gc_policy: str) -> dict[str, Any]:
     env = dict(os.environ)
     if src is not None:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.abspath(src), env.get("PYTHONPATH")) if p)
-    cmd = [sys.executable, os.path.abspath(__file__), "--episode-worker", layout, "--runs", str(runs), "--clock", clock]
+    cmd = [sys.executable, os.path.abspath(__file__), "--episode-worker", layout, "--runs", str(runs)]
+    cmd += ["--clock", clock, "--gc", gc_policy]
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if done.returncode:
         raise SystemExit(f"worker {' '.join(cmd)} failed:\n{done.stderr}")
     return json.loads(done.stdout)
 
 
-def compare(layouts: list[Layout], src: str, runs: int, repeats: int) -> dict[str, Any]:
+def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy: str) -> dict[str, Any]:
     sides: dict[str, dict[str, dict[str, list[float]]]] = {"this": {}, "other": {}}
     where: dict[str, str] = {}
     same = True
@@ -288,7 +302,10 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int) -> dict[st
             for clock in ("cpu", "wall"):
                 order = ("this", "other") if turn % 2 == 0 else ("other", "this")
                 turn += 1
-                got = {side: _run_side(None if side == "this" else src, layout.name, runs, clock) for side in order}
+                got = {
+                    side: _run_side(None if side == "this" else src, layout.name, runs, clock, gc_policy)
+                    for side in order
+                }
                 for side, result in got.items():
                     where[side] = result["steakhouse"]
                     for e in result["episodes"]:
@@ -309,6 +326,7 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int) -> dict[st
             row["this_mean"], row["other_mean"] = float(a.mean()), float(b.mean())
             rows.append(row)
     return {
+        "gc": gc_policy,
         "this": where.get("this"),
         "other": where.get("other"),
         "identical": same,
@@ -321,6 +339,7 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int) -> dict[st
 def print_compare(c: dict[str, Any]) -> None:
     print(f"5. A/B: this = {c['this']}, other = {c['other']}")
     print(f"   load average (1 min) {c['load_min']:.1f}-{c['load_max']:.1f}; decisions identical: {c['identical']}")
+    print(f"   garbage collector: {c['gc']} thresholds on both sides")
     print(
         table(
             ["planner", "clock", "decisions", "p50 this", "p50 other", "ratio", "p95 this", "p95 other", "ratio"],
@@ -446,7 +465,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=1, help="--compare: passes over the layouts (default 1)")
     parser.add_argument("--episode-worker", metavar="LAYOUT", help=argparse.SUPPRESS)
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--gc",
+        choices=("planner", "default"),
+        default="planner",
+        help="collector thresholds: the planner workers' (agents/gc_policy.py, the default) or CPython's",
+    )
     args = parser.parse_args(argv)
+    set_gc(args.gc)
     if args.episode_worker:
         print(json.dumps(episode_worker(args.episode_worker, args.runs, args.clock)))
         return 0
@@ -456,7 +482,7 @@ def main(argv: list[str] | None = None) -> int:
     if not layouts:
         parser.error("no layouts: the simulation set is empty (is the repository's layouts/ folder there?)")
     if args.compare:
-        result = compare(layouts, args.compare, args.runs, args.repeats)
+        result = compare(layouts, args.compare, args.runs, args.repeats, args.gc)
         if args.json:
             print(json.dumps(result, indent=2))
         else:

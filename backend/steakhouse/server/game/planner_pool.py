@@ -39,6 +39,7 @@ from typing import Any
 
 from steakhouse.agents.base import Budget, RobotPolicy
 from steakhouse.agents.context import Kitchen, kitchen
+from steakhouse.agents.gc_policy import tune_gc_for_planning
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.seeding import make_rng
@@ -144,6 +145,7 @@ def decide(
 
 def worker_main(conn: Connection, warm: tuple[PolicySpec, ...]) -> None:
     """A worker's whole life: build the warm specs, say ready, answer requests until None."""
+    tune_gc_for_planning()  # the process does nothing but plan (agents/gc_policy.py)
     problems = {spec: problem for spec in warm if (problem := _prepare(spec))}
     conn.send(("ready", None, problems))
     while True:
