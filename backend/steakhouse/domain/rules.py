@@ -15,7 +15,7 @@ Episode end: when `state.done` (all orders delivered). The horizon lives outside
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 from steakhouse.domain import tiles
@@ -33,6 +33,14 @@ class Event:
     agent: int | None  # None for things that happen by themselves (steak_ready)
     obj: str | None = None
     pos: Pos | None = None
+
+    def __init__(self, kind: str, agent: int | None, obj: str | None = None, pos: Pos | None = None) -> None:
+        # Written out as AgentState's (domain/state.py): compiled, it runs as C.
+        _set = object.__setattr__  # frozen
+        _set(self, "kind", kind)
+        _set(self, "agent", agent)
+        _set(self, "obj", obj)
+        _set(self, "pos", pos)
 
     def __reduce__(self) -> tuple[type[Event], tuple[str, int | None, str | None, Pos | None]]:
         # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
@@ -62,6 +70,37 @@ def _index(layout: Layout, char: str, pos: Pos) -> int:
 
 def _set(values: tuple[int | None, ...], i: int, value: int | None) -> tuple[int | None, ...]:
     return (*values[:i], value, *values[i + 1 :])
+
+
+def _holding(state: WorldState, who: int, obj: str | None) -> tuple[AgentState, AgentState]:
+    """Both agents, `who` now holding `obj`."""
+    agent = state.agents[who]
+    changed = AgentState(agent.pos, agent.facing, obj)
+    return (changed, state.agents[1]) if who == HUMAN else (state.agents[0], changed)
+
+
+def _with(
+    state: WorldState,
+    agents: tuple[AgentState, AgentState] | None = None,
+    *,
+    grills: tuple[int | None, ...] | None = None,
+    boards: tuple[int | None, ...] | None = None,
+    sinks: tuple[int | None, ...] | None = None,
+    counters: tuple[tuple[Pos, str], ...] | None = None,
+    delivered: int | None = None,
+) -> WorldState:
+    """dataclasses.replace for the fields an interaction changes (None: unchanged), built
+    directly: replace is interpreted and slow, and rollouts interact at every other step."""
+    return WorldState(
+        state.tick,
+        state.agents if agents is None else agents,
+        state.grills if grills is None else grills,
+        state.boards if boards is None else boards,
+        state.sinks if sinks is None else sinks,
+        state.counters if counters is None else counters,
+        state.delivered if delivered is None else delivered,
+        state.orders,
+    )
 
 
 def _move(layout: Layout, state: WorldState, actions: tuple[Action, Action]) -> tuple[AgentState, AgentState]:
@@ -100,64 +139,61 @@ def _interact(layout: Layout, state: WorldState, who: int, events: list[Event]) 
     ch = layout.tile(target)
     held = agent.holding
 
-    def hold(obj: str | None) -> WorldState:
-        return state.with_agent(who, AgentState(agent.pos, agent.facing, obj))
-
     if ch == tiles.COUNTER:
         on = state.counter_at(target)
         rest = tuple(c for c in state.counters if c[0] != target)
         if held is not None and on is None:
             events.append(Event("drop", who, held, target))
-            return replace(hold(None), counters=tuple(sorted((*rest, (target, held)))))
+            return _with(state, _holding(state, who, None), counters=tuple(sorted((*rest, (target, held)))))
         if held is None and on is not None:
             events.append(Event("pickup", who, on, target))
-            return replace(hold(on), counters=rest)
+            return _with(state, _holding(state, who, on), counters=rest)
         if held is not None and on is not None:
             events.append(Event("swap", who, held, target))
-            return replace(hold(on), counters=tuple(sorted((*rest, (target, held)))))
+            return _with(state, _holding(state, who, on), counters=tuple(sorted((*rest, (target, held)))))
     elif ch in tiles.DISPENSED:
         if held is None:
             obj = tiles.DISPENSED[ch]
             events.append(Event("dispense", who, obj, target))
-            return hold(obj)
+            return _with(state, _holding(state, who, obj))
     elif ch == tiles.SINK:
         i = _index(layout, ch, target)
         rinses = state.sinks[i]
         if held == tiles.DIRTY_PLATE and rinses is None:
             events.append(Event("load", who, held, target))
-            return replace(hold(None), sinks=_set(state.sinks, i, 0))
+            return _with(state, _holding(state, who, None), sinks=_set(state.sinks, i, 0))
         if held is None and rinses is not None and rinses < layout.wash_time:
             rinses += 1
             events.append(Event("wash_done" if rinses >= layout.wash_time else "rinse", who, None, target))
-            return replace(state, sinks=_set(state.sinks, i, rinses))
+            return _with(state, sinks=_set(state.sinks, i, rinses))
         if held is None and rinses is not None:
             events.append(Event("pickup", who, tiles.CLEAN_PLATE, target))
-            return replace(hold(tiles.CLEAN_PLATE), sinks=_set(state.sinks, i, None))
+            return _with(state, _holding(state, who, tiles.CLEAN_PLATE), sinks=_set(state.sinks, i, None))
     elif ch == tiles.GRILL:
         i = _index(layout, ch, target)
         cooked = state.grills[i]
         if held == tiles.MEAT and cooked is None:
             events.append(Event("load", who, held, target))
-            return replace(hold(None), grills=_set(state.grills, i, 0))
+            return _with(state, _holding(state, who, None), grills=_set(state.grills, i, 0))
         if held == tiles.CLEAN_PLATE and cooked is not None and cooked >= layout.cook_time:
             events.append(Event("plate_steak", who, tiles.STEAK_PLATE, target))
-            return replace(hold(tiles.STEAK_PLATE), grills=_set(state.grills, i, None))
+            return _with(state, _holding(state, who, tiles.STEAK_PLATE), grills=_set(state.grills, i, None))
     elif ch == tiles.BOARD:
         i = _index(layout, ch, target)
         chops = state.boards[i]
         if held == tiles.ONION and chops is None:
             events.append(Event("load", who, held, target))
-            return replace(hold(None), boards=_set(state.boards, i, 0))
+            return _with(state, _holding(state, who, None), boards=_set(state.boards, i, 0))
         if held is None and chops is not None and chops < layout.chop_time:
             chops += 1
             events.append(Event("chop_done" if chops >= layout.chop_time else "chop", who, None, target))
-            return replace(state, boards=_set(state.boards, i, chops))
+            return _with(state, boards=_set(state.boards, i, chops))
         if held == tiles.STEAK_PLATE and chops is not None and chops >= layout.chop_time:
             events.append(Event("garnish", who, tiles.DISH, target))
-            return replace(hold(tiles.DISH), boards=_set(state.boards, i, None))
+            return _with(state, _holding(state, who, tiles.DISH), boards=_set(state.boards, i, None))
     elif ch == tiles.SERVING and held == tiles.DISH and state.orders_left > 0:
         events.append(Event("deliver", who, tiles.DISH, target))
-        return replace(hold(None), delivered=state.delivered + 1)
+        return _with(state, _holding(state, who, None), delivered=state.delivered + 1)
     events.append(Event("bump", who, held, target))
     return state
 

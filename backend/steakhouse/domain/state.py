@@ -57,13 +57,19 @@ class AgentState:
     facing: Pos
     holding: str | None = None
 
+    # __init__, __eq__ and __hash__ written out (the dataclass's own, field by field), so that the
+    # compiled class (steakhouse/_native.py) runs them as C instead of the dataclass module's
+    # generated Python: the planners build, hash and compare states at every rollout step.
+    def __init__(self, pos: Pos, facing: Pos, holding: str | None = None) -> None:
+        _set = object.__setattr__  # frozen: the class's own __setattr__ refuses
+        _set(self, "pos", pos)
+        _set(self, "facing", facing)
+        _set(self, "holding", holding)
+
     @property
     def faced(self) -> Pos:
         return (self.pos[0] + self.facing[0], self.pos[1] + self.facing[1])
 
-    # Equality and hash written out (the same as the dataclass's: field by field, the hash of the
-    # fields' tuple), so that the compiled class (steakhouse/_native.py) runs them as C: the
-    # planners' memos hash and compare states at every rollout step.
     def __eq__(self, other: object) -> bool:
         if other.__class__ is not AgentState:
             return NotImplemented
@@ -104,6 +110,27 @@ class WorldState:
     counters: tuple[tuple[Pos, str], ...] = ()
     delivered: int = 0
     orders: int = 4
+
+    def __init__(
+        self,
+        tick: int,
+        agents: tuple[AgentState, AgentState],
+        grills: tuple[int | None, ...],
+        boards: tuple[int | None, ...],
+        sinks: tuple[int | None, ...],
+        counters: tuple[tuple[Pos, str], ...] = (),
+        delivered: int = 0,
+        orders: int = 4,
+    ) -> None:  # as AgentState's
+        _set = object.__setattr__
+        _set(self, "tick", tick)
+        _set(self, "agents", agents)
+        _set(self, "grills", grills)
+        _set(self, "boards", boards)
+        _set(self, "sinks", sinks)
+        _set(self, "counters", counters)
+        _set(self, "delivered", delivered)
+        _set(self, "orders", orders)
 
     @property
     def human(self) -> AgentState:

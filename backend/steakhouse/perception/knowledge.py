@@ -86,6 +86,13 @@ class KnowledgeBase:
     seen: tuple[str | None, ...]  # status being watched (None: not in view last tick)
     streak: tuple[int, ...]  # consecutive ticks `seen` has been watched
 
+    def __init__(self, values: tuple[str, ...], seen: tuple[str | None, ...], streak: tuple[int, ...]) -> None:
+        # Written out as AgentState's (domain/state.py): compiled, it runs as C.
+        _set = object.__setattr__  # frozen
+        _set(self, "values", values)
+        _set(self, "seen", seen)
+        _set(self, "streak", streak)
+
     def __eq__(self, other: object) -> bool:  # as AgentState's (domain/state.py)
         if other.__class__ is not KnowledgeBase:
             return NotImplemented

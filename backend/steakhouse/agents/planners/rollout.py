@@ -24,6 +24,15 @@ class RolloutEnd:
     reward: float  # discounted rewards and step costs collected along τ
     discount: float  # γ^n, to discount V(s') at the end
 
+    def __init__(self, state: WorldState, kb: KnowledgeBase, subtask: str, reward: float, discount: float) -> None:
+        # Written out as AgentState's (domain/state.py): compiled, it runs as C.
+        _set = object.__setattr__  # frozen
+        _set(self, "state", state)
+        _set(self, "kb", kb)
+        _set(self, "subtask", subtask)
+        _set(self, "reward", reward)
+        _set(self, "discount", discount)
+
 
 def event_reward(cfg: PlannerConfig, events: tuple[Event, ...]) -> float:
     r, total = cfg.rewards, 0.0
