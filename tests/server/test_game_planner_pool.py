@@ -13,6 +13,7 @@ from steakhouse.domain.rules import step
 from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import Action, initial_state
 from steakhouse.server.game.planner_pool import (
+    WORKER_NICE,
     PlannerConfigError,
     PlannerError,
     PlannerPool,
@@ -122,6 +123,23 @@ def test_a_planner_that_raises_fails_only_that_decision() -> None:
                 await pool.submit(unknown, request, None, _far())
             assert (await pool.submit(GREEDY, request, None, _far())) is not None
             assert pool.restarts == 0
+        finally:
+            await pool.shutdown()
+
+    asyncio.run(go())
+
+
+def test_workers_run_below_the_server_s_cpu_priority() -> None:
+    """So a decision in progress never holds the core the tick loop wakes up for."""
+
+    async def go() -> None:
+        pool = PlannerPool(workers=2)
+        try:
+            await pool.ready()
+            mine = os.getpriority(os.PRIO_PROCESS, 0)
+            for worker in pool._pool:
+                assert worker.process.pid is not None
+                assert os.getpriority(os.PRIO_PROCESS, worker.process.pid) == min(19, mine + WORKER_NICE)
         finally:
             await pool.shutdown()
 

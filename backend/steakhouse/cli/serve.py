@@ -92,6 +92,9 @@ def run(args: argparse.Namespace) -> int:
         # Game messages are tiny (the game refuses over 4 KiB with an `error`); a frame above
         # this is not even read into memory: uvicorn closes that socket (1009), the trial pauses.
         ws_max_size=64 * 1024,
+        # No permessage-deflate: a frame is under 1 KB (about 4 KB/s a participant at 5 Hz),
+        # and compressing every frame of every trial cost the server ~4 % of its CPU.
+        ws_per_message_deflate=False,
         # A connection that dies without a close (network gone) is found by the missing pong
         # within ~10 s; the socket then closes and the trial pauses instead of playing on unseen.
         ws_ping_interval=5.0,

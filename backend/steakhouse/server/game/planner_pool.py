@@ -49,6 +49,11 @@ from steakhouse.server.game.trial_runner import DecisionRequest, DecisionResult
 log = logging.getLogger(__name__)
 
 PIPELINE_DEPTH = 2  # requests in one worker's pipe at once
+# Workers run at a lower CPU priority than the server: with as many workers as cores, a
+# worker's decision would otherwise hold the core the tick loop needs when it wakes (every
+# participant's frame late), while a decision that runs a little later still has its budget.
+# 10: the kernel gives a worker about a tenth of the server's share when both want a core.
+WORKER_NICE = 10
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,10 +93,16 @@ class PolicySpec:
 
     def budget_seconds(self) -> float | None:
         """The study's per-decision budget, if its planner parameters give one."""
-        value = self.params.get("budget_ms")
-        if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
-            return float(value) / 1000.0
-        return None
+        return _budget_seconds(self.params_json)
+
+
+@cache
+def _budget_seconds(params_json: str) -> float | None:
+    # Asked at every tick of every trial: parsed once per parameter set.
+    value = json.loads(params_json).get("budget_ms")
+    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+        return float(value) / 1000.0
+    return None
 
 
 _BUILD_LOCK = threading.Lock()
@@ -143,9 +154,11 @@ def decide(
     return DecisionResult(request.tick, decision.action, decision.memory, dict(decision.info), elapsed_ms)
 
 
-def worker_main(conn: Connection, warm: tuple[PolicySpec, ...]) -> None:
+def worker_main(conn: Connection, warm: tuple[PolicySpec, ...], nice: int = WORKER_NICE) -> None:
     """A worker's whole life: build the warm specs, say ready, answer requests until None."""
     tune_gc_for_planning()  # the process does nothing but plan (agents/gc_policy.py)
+    with contextlib.suppress(OSError):
+        os.nice(nice)
     problems = {spec: problem for spec in warm if (problem := _prepare(spec))}
     conn.send(("ready", None, problems))
     while True:
@@ -194,8 +207,9 @@ def default_workers() -> int:
 
 
 class PlannerPool:
-    def __init__(self, workers: int | None = None, warm: tuple[PolicySpec, ...] = ()) -> None:
+    def __init__(self, workers: int | None = None, warm: tuple[PolicySpec, ...] = (), nice: int = WORKER_NICE) -> None:
         self.workers = workers or default_workers()
+        self.nice = nice  # added to the server's niceness in each worker
         self.warm = warm  # built by every worker when it starts (set before start())
         self.restarts = 0
         self._ctx = multiprocessing.get_context("spawn")
@@ -217,7 +231,7 @@ class PlannerPool:
     def _spawn(self) -> _Worker:
         assert self._loop is not None
         parent, child = self._ctx.Pipe(duplex=True)
-        process = self._ctx.Process(target=worker_main, args=(child, self.warm), daemon=True, name="planner")
+        process = self._ctx.Process(target=worker_main, args=(child, self.warm, self.nice), daemon=True, name="planner")
         process.start()
         child.close()  # so the worker's death shows here as end-of-file
         worker = _Worker(process=process, conn=parent, ready=self._loop.create_future())
