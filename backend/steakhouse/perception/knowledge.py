@@ -130,6 +130,7 @@ class KnowledgeModel:
         self._station_index = {v.pos: i for i, v in enumerate(self.vars) if v.pos is not None}
         self._station_views: dict[tuple[Pos, Pos], tuple[bool, ...]] = {}
         self._update_memo: dict[tuple, KnowledgeBase] = {}
+        self._view_tiles: dict[tuple[Pos, Pos], frozenset[Pos]] = {}  # per (human pos, facing): few
         # human_model.subtask_options' answers for this model (it lives as long as the model).
         self.options_memo: dict[tuple, tuple[str, ...]] = {}
 
@@ -157,7 +158,11 @@ class KnowledgeModel:
         """The KB after the human observes `state` (the world right after a step with `events`)."""
         world = self.statuses(state)
         human = state.human
-        robot_seen = state.robot.pos in self.fov.tiles(human.pos, human.facing)
+        view_key = (human.pos, human.facing)
+        seen_tiles = self._view_tiles.get(view_key)
+        if seen_tiles is None:  # FovTable.tiles, kept here too: a compiled dict read, not a Python call
+            seen_tiles = self._view_tiles[view_key] = self.fov.tiles(human.pos, human.facing)
+        robot_seen = state.robot.pos in seen_tiles
         changed = -1  # the station the human's own interaction just changed (known at once)
         for e in events:
             if e.agent == HUMAN and e.pos is not None:
