@@ -54,7 +54,9 @@ the README):
   same baseline): λ = 0 left the mean KB gap where the baseline's is (1.46 vs 1.47, p = 0.81);
   λ = 1: 1.40 (p = 0.21) and one episode that ran out of time; λ = 2: 1.33 (−9 %, p = 6·10⁻⁴),
   timesteps −10.5 %; λ = 3: 1.23 (−17 %) but timesteps only −8.0 %. λ = 2 was chosen on the
-  simulation set and holds on the other maps (−14 % gap, −8.8 % timesteps; README).
+  simulation set and holds on the other maps (−14 % gap, −8.8 % timesteps; README). Its price
+  per decision (CPU time, six sim layouts, seeds 0–1, λ = 2 and 0 interleaved, load 3.5–5):
+  p50 1.05×, p95 1.13× (one KB comparison per rollout, and the other states it leads to).
 - The abstract search is a greedy look-ahead over subtask completions with precomputed
   distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
   preparation and little memory.
