@@ -35,6 +35,18 @@ def say(message: str) -> None:
     print(f"steakhouse setup: {message}", file=sys.stderr, flush=True)
 
 
+def remove_old_build() -> None:
+    """A failed build leaves no extensions of an earlier one behind (they would be stale: the
+    guard would refuse them, and `make` would try to rebuild them every time)."""
+    for source in SOURCES:
+        path = BACKEND / source
+        for old in path.parent.glob(path.stem + ".*.so"):
+            old.unlink()
+    for old in BACKEND.glob("steakhouse_native__mypyc.*.so"):
+        old.unlink()
+    (BACKEND / "steakhouse" / RECORD).unlink(missing_ok=True)
+
+
 class NativeBuild(build_ext):
     """build_ext that falls back to pure Python when the C build fails, and records the hashes of
     the sources it compiled next to the extensions (the guard in _native.py checks them)."""
@@ -45,6 +57,7 @@ class NativeBuild(build_ext):
         except Exception as exc:  # no compiler, no Python headers, a mypyc error: stay pure Python
             say(f"compiling the planner modules failed ({type(exc).__name__}: {exc}); installing pure Python")
             self.extensions = []
+            remove_old_build()
             return
         record = {"sources": {s: hashlib.sha256((BACKEND / s).read_bytes()).hexdigest() for s in SOURCES}}
         targets = {Path(self.build_lib) / "steakhouse"}
@@ -84,6 +97,7 @@ def extensions() -> list:
         )
     except BaseException as exc:  # mypyc exits on type errors: stay pure Python
         say(f"mypyc could not compile the planner modules ({type(exc).__name__}: {exc}); pure Python")
+        remove_old_build()
         return []
     finally:
         os.chdir(cwd)

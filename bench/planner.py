@@ -279,7 +279,7 @@ def episode_worker(layout_name: str, seeds: int, runs_clock: str) -> dict[str, A
     return out
 
 
-def _run_side(src: str | None, layout: str, runs: int, clock: str, gc_policy: str) -> dict[str, Any]:
+def _run_side(src: str | None, gc_policy: str, layout: str, runs: int, clock: str) -> dict[str, Any]:
     env = dict(os.environ)
     if src is not None:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.abspath(src), env.get("PYTHONPATH")) if p)
@@ -291,7 +291,7 @@ def _run_side(src: str | None, layout: str, runs: int, clock: str, gc_policy: st
     return json.loads(done.stdout)
 
 
-def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy: str) -> dict[str, Any]:
+def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy: str, other_gc: str) -> dict[str, Any]:
     sides: dict[str, dict[str, dict[str, list[float]]]] = {"this": {}, "other": {}}
     where: dict[str, str] = {}
     same = True
@@ -302,10 +302,8 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy:
             for clock in ("cpu", "wall"):
                 order = ("this", "other") if turn % 2 == 0 else ("other", "this")
                 turn += 1
-                got = {
-                    side: _run_side(None if side == "this" else src, layout.name, runs, clock, gc_policy)
-                    for side in order
-                }
+                setting = {"this": (None, gc_policy), "other": (src, other_gc)}
+                got = {side: _run_side(*setting[side], layout.name, runs, clock) for side in order}
                 for side, result in got.items():
                     where[side] = result["steakhouse"]
                     for e in result["episodes"]:
@@ -326,7 +324,7 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy:
             row["this_mean"], row["other_mean"] = float(a.mean()), float(b.mean())
             rows.append(row)
     return {
-        "gc": gc_policy,
+        "gc": gc_policy if gc_policy == other_gc else f"{gc_policy} (this), {other_gc} (other)",
         "this": where.get("this"),
         "other": where.get("other"),
         "identical": same,
@@ -339,7 +337,7 @@ def compare(layouts: list[Layout], src: str, runs: int, repeats: int, gc_policy:
 def print_compare(c: dict[str, Any]) -> None:
     print(f"5. A/B: this = {c['this']}, other = {c['other']}")
     print(f"   load average (1 min) {c['load_min']:.1f}-{c['load_max']:.1f}; decisions identical: {c['identical']}")
-    print(f"   garbage collector: {c['gc']} thresholds on both sides")
+    print(f"   garbage collector thresholds: {c['gc']}")
     print(
         table(
             ["planner", "clock", "decisions", "p50 this", "p50 other", "ratio", "p95 this", "p95 other", "ratio"],
@@ -463,6 +461,7 @@ def main(argv: list[str] | None = None) -> int:
         "--compare", metavar="SRC", help="A/B decision time against the steakhouse package in folder SRC (only that)"
     )
     parser.add_argument("--repeats", type=int, default=1, help="--compare: passes over the layouts (default 1)")
+    parser.add_argument("--other-gc", choices=("planner", "default"), help="--compare: SRC's --gc (default: the same)")
     parser.add_argument("--episode-worker", metavar="LAYOUT", help=argparse.SUPPRESS)
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help=argparse.SUPPRESS)
     parser.add_argument(
@@ -482,7 +481,7 @@ def main(argv: list[str] | None = None) -> int:
     if not layouts:
         parser.error("no layouts: the simulation set is empty (is the repository's layouts/ folder there?)")
     if args.compare:
-        result = compare(layouts, args.compare, args.runs, args.repeats, args.gc)
+        result = compare(layouts, args.compare, args.runs, args.repeats, args.gc, args.other_gc or args.gc)
         if args.json:
             print(json.dumps(result, indent=2))
         else:
