@@ -56,7 +56,8 @@ the README):
   timesteps −10.5 %; λ = 3: 1.23 (−17 %) but timesteps only −8.0 %. λ = 2 was chosen on the
   simulation set and holds on the other maps (−14 % gap, −8.8 % timesteps; README). Its price
   per decision (CPU time, six sim layouts, seeds 0–1, λ = 2 and 0 interleaved, load 3.5–5):
-  p50 1.05×, p95 1.13× (one KB comparison per rollout, and the other states it leads to).
+  pure Python p50 1.05×, p95 1.13×; with the compiled modules p50 0.96×, p95 0.93×, mean
+  1.04× (one KB comparison per rollout, and the other states it leads to).
 - The abstract search is a greedy look-ahead over subtask completions with precomputed
   distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
   preparation and little memory.
