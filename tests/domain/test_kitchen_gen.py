@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 from steakhouse.domain import tiles
-from steakhouse.domain.kitchen_gen import FAMILY, generate_grid, generate_layout
-from steakhouse.domain.layout import NEIGHBOURS, load_layout, resolve_layout
+from steakhouse.domain.kitchen_gen import FAMILY, generate_grid
+from steakhouse.domain.layout import NEIGHBOURS, generate_layout, load_layout, resolve_layout
 from steakhouse.sim.experiment import layout_set
 
 SEEDS = range(60)

@@ -115,7 +115,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_generate(args: argparse.Namespace) -> int:
-    from steakhouse.domain.kitchen_gen import generate_grid, generate_layout, layout_toml
+    from steakhouse.domain.layout import generate_layout, layout_toml
 
     if args.seed < 0 or args.count < 1:
         print("steakhouse layout generate: error: --seed must be >= 0 and --count >= 1", file=sys.stderr)
@@ -125,7 +125,7 @@ def run_generate(args: argparse.Namespace) -> int:
         return 2
     for seed in range(args.seed, args.seed + args.count):
         layout = generate_layout(seed)
-        text = layout_toml(layout, generate_grid(seed))
+        text = layout_toml(layout)
         if args.out is None:
             print(text, end="")
             continue

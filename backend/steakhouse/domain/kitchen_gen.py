@@ -1,7 +1,7 @@
 """Generated kitchens: random, valid Steakhouse layouts that nobody tuned a planner on.
 
 The paper's effects were measured on nine hand-made maps; a planner can be tuned (knowingly or
-not) to those. `generate_layout(seed)` draws a closed rectangular kitchen with a few counter
+not) to those. `generate_grid(seed)` draws a closed rectangular kitchen with a few counter
 islands and every station placed at random on a counter that faces the floor, so the paper
 table can be run on kitchens drawn after the planner was written
 (`steakhouse experiment paper-table --layouts generated:20`, `steakhouse layout generate`).
@@ -12,7 +12,8 @@ floor tile off the walls, each kept only if the floor stays one connected area (
 reach every station) and at least half the room stays floor; the seven stations once each (a
 second grill or board with probability ¼ each) on distinct counters that touch the floor; the
 human and the robot on distinct floor tiles at least three steps apart. Orders and station times
-are the original maps' defaults. Validated by `parse_layout` like any layout file.
+are the original maps' defaults. `layout.generate_layout(seed)` validates it like any layout
+file, and `resolve_layout("generated_<seed>")` finds it by name.
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ from collections import deque
 import numpy as np
 
 from steakhouse.domain import tiles
-from steakhouse.domain.layout import DEFAULTS, NEIGHBOURS, REQUIRED_STATIONS, Layout, Pos, parse_layout
 from steakhouse.domain.seeding import make_rng
+from steakhouse.domain.tiles import NEIGHBOURS, REQUIRED_STATIONS
+
+Pos = tuple[int, int]  # as domain.layout.Pos (layout.py builds on this module)
 
 FAMILY = "generated"
 _EXTRA = ((tiles.GRILL, 0.25), (tiles.BOARD, 0.25))
@@ -131,32 +134,3 @@ def generate_grid(seed: int) -> list[str]:
     grid[a[1]][a[0]] = tiles.HUMAN_START
     grid[b[1]][b[0]] = tiles.ROBOT_START
     return ["".join(row) for row in grid]
-
-
-def generate_layout(seed: int) -> Layout:
-    """Kitchen `seed`, validated like a layout file (module docstring: what is drawn)."""
-    if seed < 0:
-        raise ValueError(f"seed must be non-negative, got {seed}")
-    data = {
-        "name": generated_name(seed),
-        "family": FAMILY,
-        "description": f"generated kitchen, seed {seed} (steakhouse.domain.kitchen_gen)",
-        "grid": "\n".join(generate_grid(seed)) + "\n",
-        **DEFAULTS,
-    }
-    return parse_layout(data, source=f"<generated {seed}>")
-
-
-def layout_toml(layout: Layout, grid: list[str]) -> str:
-    """A layout file for `layouts/` (the same keys as the shipped ones)."""
-    lines = [
-        f"# {layout.description}",
-        f'name = "{layout.name}"',
-        f'family = "{layout.family}"',
-        f'description = "{layout.description}"',
-        *(f"{key} = {getattr(layout, key)}" for key in DEFAULTS),
-        'grid = """',
-        *grid,
-        '"""',
-    ]
-    return "\n".join(lines) + "\n"

@@ -16,22 +16,16 @@ from pathlib import Path
 from typing import Any
 
 from steakhouse.domain import tiles
+from steakhouse.domain.kitchen_gen import FAMILY as GENERATED_FAMILY
+from steakhouse.domain.kitchen_gen import generate_grid, generated_name
 from steakhouse.repo import LAYOUTS_DIR
 
 Pos = tuple[int, int]  # (x, y): x = column, y = row, y grows downward
 
 DEFAULTS: dict[str, int] = {"orders": 4, "cook_time": 10, "chop_time": 2, "wash_time": 2, "horizon": 400}
 _ALLOWED_KEYS = frozenset({"name", "family", "description", "grid", "sim_set", *DEFAULTS})
-REQUIRED_STATIONS = (
-    tiles.ONION_DISPENSER,
-    tiles.MEAT_DISPENSER,
-    tiles.PLATE_DISPENSER,
-    tiles.SINK,
-    tiles.BOARD,
-    tiles.GRILL,
-    tiles.SERVING,
-)
-NEIGHBOURS: tuple[Pos, ...] = ((0, -1), (0, 1), (-1, 0), (1, 0))
+REQUIRED_STATIONS = tiles.REQUIRED_STATIONS
+NEIGHBOURS: tuple[Pos, ...] = tiles.NEIGHBOURS
 
 
 @dataclass(frozen=True)
@@ -306,8 +300,6 @@ def resolve_layout(name_or_path: str, directory: Path | None = None) -> Layout:
     if name_or_path not in layouts:
         seed = name_or_path.removeprefix("generated_")
         if name_or_path.startswith("generated_") and seed.isdigit():
-            from steakhouse.domain.kitchen_gen import generate_layout  # it builds on this module
-
             return generate_layout(int(seed))
         raise KeyError(f"unknown layout {name_or_path!r}; known: {', '.join(sorted(layouts))} (or generated_<seed>)")
     return layouts[name_or_path]
@@ -315,3 +307,35 @@ def resolve_layout(name_or_path: str, directory: Path | None = None) -> Layout:
 
 def sim_set(directory: Path | None = None) -> list[Layout]:
     return [lay for lay in available_layouts(directory).values() if lay.sim_set]
+
+
+def generate_layout(seed: int) -> Layout:
+    """Generated kitchen `seed` (domain/kitchen_gen.py draws it), validated like a layout file."""
+    if seed < 0:
+        raise ValueError(f"seed must be non-negative, got {seed}")
+    data = {
+        "name": generated_name(seed),
+        "family": GENERATED_FAMILY,
+        "description": f"generated kitchen, seed {seed} (steakhouse.domain.kitchen_gen)",
+        "grid": "\n".join(generate_grid(seed)) + "\n",
+        **DEFAULTS,
+    }
+    return parse_layout(data, source=f"<generated {seed}>")
+
+
+def layout_toml(layout: Layout) -> str:
+    """A layout file for `layouts/` (the keys of the shipped ones), starts marked '1' and '2'."""
+    rows = [list(row) for row in layout.grid]
+    for (x, y), mark in ((layout.human_start, tiles.HUMAN_START), (layout.robot_start, tiles.ROBOT_START)):
+        rows[y][x] = mark
+    lines = [
+        f"# {layout.description}",
+        f'name = "{layout.name}"',
+        f'family = "{layout.family}"',
+        f'description = "{layout.description}"',
+        *(f"{key} = {getattr(layout, key)}" for key in DEFAULTS),
+        'grid = """',
+        *("".join(row) for row in rows),
+        '"""',
+    ]
+    return "\n".join(lines) + "\n"

@@ -16,6 +16,11 @@ SERVING: Final = "S"
 HUMAN_START: Final = "1"
 ROBOT_START: Final = "2"
 
+# Every kitchen has at least one of each (layout validation; generated kitchens place them).
+REQUIRED_STATIONS: Final = (ONION_DISPENSER, MEAT_DISPENSER, PLATE_DISPENSER, SINK, BOARD, GRILL, SERVING)
+# The four grid steps (dx, dy): up, down, left, right.
+NEIGHBOURS: Final[tuple[tuple[int, int], ...]] = ((0, -1), (0, 1), (-1, 0), (1, 0))
+
 STATIONS: Final = frozenset({ONION_DISPENSER, MEAT_DISPENSER, PLATE_DISPENSER, SINK, BOARD, GRILL, SERVING})
 KNOWN_CHARS: Final = frozenset({FLOOR, COUNTER, HUMAN_START, ROBOT_START}) | STATIONS
 WALKABLE: Final = frozenset({FLOOR, HUMAN_START, ROBOT_START})

@@ -19,8 +19,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from steakhouse.domain.kitchen_gen import generate_layout
-from steakhouse.domain.layout import Layout, available_layouts, sim_set
+from steakhouse.domain.layout import Layout, available_layouts, generate_layout, sim_set
 from steakhouse.sim.episode import EpisodeResult
 from steakhouse.sim.runner import Summary, make_config, run_many, summarise
 
