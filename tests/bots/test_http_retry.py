@@ -8,6 +8,7 @@ import asyncio
 from pathlib import Path
 
 import httpx
+import pytest
 from steakhouse.bots.participant import HTTP_RETRY_DEFAULT_S, BotReport, ModelParticipant, retry_after_s
 
 from tests.utils.db import fresh_database
@@ -47,3 +48,36 @@ def test_retry_after_reads_seconds_and_falls_back_on_anything_else() -> None:
     assert retry_after_s(answer("-2")) == 0.0
     assert retry_after_s(answer(None)) == HTTP_RETRY_DEFAULT_S
     assert retry_after_s(answer("Wed, 21 Oct 2026 07:28:00 GMT")) == HTTP_RETRY_DEFAULT_S
+
+
+def test_a_connection_the_server_closed_under_a_request_is_sent_again() -> None:
+    """The server's keep-alive timeout can close a pooled connection just as the bot reuses it
+    ("Server disconnected without sending a response"): the request goes again, a few times."""
+    calls: list[int] = []
+
+    def handler(request: httpx.Request) -> httpx.Response:
+        calls.append(1)
+        if len(calls) <= 2:
+            raise httpx.RemoteProtocolError("Server disconnected without sending a response.", request=request)
+        return httpx.Response(200, json={"ok": True})
+
+    async def once() -> tuple[int, BotReport]:
+        bot = ModelParticipant("http://test", "short", "drop-1")
+        report = BotReport(name="drop-1")
+        async with httpx.AsyncClient(base_url="http://test", transport=httpx.MockTransport(handler)) as http:
+            response = await bot._request(http, report, "GET", "/api/participants/p")
+        return response.status_code, report
+
+    status, report = asyncio.run(once())
+    assert status == 200 and len(calls) == 3 and report.http_retries == 2
+
+    def always_drops(request: httpx.Request) -> httpx.Response:
+        raise httpx.RemoteProtocolError("gone", request=request)
+
+    async def never() -> None:
+        bot = ModelParticipant("http://test", "short", "drop-2")
+        async with httpx.AsyncClient(base_url="http://test", transport=httpx.MockTransport(always_drops)) as http:
+            await bot._request(http, BotReport(name="drop-2"), "GET", "/x")
+
+    with pytest.raises(httpx.RemoteProtocolError):
+        asyncio.run(never())

@@ -34,6 +34,7 @@ RETRY_MAX_S = 2.0
 HTTP_RETRY_STATUSES = (429, 503)
 HTTP_RETRY_TOTAL_S = 120.0
 HTTP_RETRY_DEFAULT_S = 1.0
+HTTP_DROPPED_RETRIES = 3  # a request whose connection the server closed is sent again this often
 
 
 class BotError(RuntimeError):
@@ -136,11 +137,22 @@ class ModelParticipant:
     async def _request(
         self, http: httpx.AsyncClient, report: BotReport, method: str, url: str, **kwargs: Any
     ) -> httpx.Response:
-        """One API request; a 429 or 503 is asked again after its Retry-After (every request the
-        bot makes is safe to repeat: entry resumes, consent and answers are stored once)."""
+        """One API request; a 429 or 503 is asked again after its Retry-After, and a connection
+        the server closed under it (its keep-alive timeout racing a reuse of the connection) a
+        few times at once (every request the bot makes is safe to repeat: entry resumes, consent
+        and identical answers are stored once)."""
         waited = 0.0
+        dropped = 0
         while True:
-            response = await http.request(method, url, **kwargs)
+            try:
+                response = await http.request(method, url, **kwargs)
+            except (httpx.RemoteProtocolError, httpx.ConnectError, httpx.ReadError, httpx.WriteError):
+                dropped += 1
+                if dropped > HTTP_DROPPED_RETRIES:
+                    raise
+                report.http_retries += 1
+                await asyncio.sleep(0.1 * dropped)
+                continue
             if response.status_code not in HTTP_RETRY_STATUSES:
                 return response
             wait = retry_after_s(response)
