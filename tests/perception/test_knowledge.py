@@ -229,3 +229,14 @@ def test_a_touch_elsewhere_does_not_leak_to_other_variables() -> None:
     s = world(human=AWAY, grills=(2,), boards=(1,))
     kb = km.update(km.initial(world()), s, _events_at((4, 0)))
     assert kb.values[BOARD] == "onion:1" and kb.values[GRILL] == "empty"
+
+
+def test_status_value_reads_a_status_back_as_the_station_contents() -> None:
+    from steakhouse.perception.knowledge import board_status, grill_status, sink_status, status_value
+
+    for status_of in (board_status, sink_status):
+        for value in (None, 0, 1, 2):
+            assert status_value(status_of(value, 2), 2) == value
+    assert status_value(grill_status(None, 10), 10) is None
+    assert status_value(grill_status(10, 10), 10) == 10
+    assert status_value(grill_status(4, 10), 10) == 0  # "cooking" does not say how far

@@ -53,7 +53,7 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.domain import subtasks, tiles
 from steakhouse.domain.rules import Event
 from steakhouse.domain.state import HUMAN, Action, WorldState
-from steakhouse.perception.knowledge import KnowledgeBase
+from steakhouse.perception.knowledge import KnowledgeBase, status_value
 
 TIE_BREAKS = ("random", "fixed")
 
@@ -169,21 +169,13 @@ class GreedyHuman:
         self._several = any(len(layout.positions(ch)) > 1 for ch in (tiles.GRILL, tiles.BOARD, tiles.SINK))
 
     def _believed(self, values: tuple[str, ...]) -> subtasks.Stations:
-        """Station contents as the KB has them (statuses back to WorldState-like values)."""
+        """Station contents as the KB has them (its statuses read back as WorldState values)."""
         layout = self.kitchen.layout
         found: dict[str, list[int | None]] = {"grill": [], "board": [], "sink": []}
         done = {"grill": layout.cook_time, "board": layout.chop_time, "sink": layout.wash_time}
         for var, value in zip(self.kitchen.knowledge.vars, values, strict=True):
-            if var.kind not in found:
-                continue
-            if value == "empty":
-                found[var.kind].append(None)
-            elif value in ("ready", "garnish", "clean"):
-                found[var.kind].append(done[var.kind])
-            elif ":" in value:  # onion:k, dirty:k
-                found[var.kind].append(int(value.split(":", 1)[1]))
-            else:  # cooking
-                found[var.kind].append(0)
+            if var.kind in found:
+                found[var.kind].append(status_value(value, done[var.kind]))
         return tuple(found["grill"]), tuple(found["board"]), tuple(found["sink"])
 
     def initial(self, state: WorldState) -> HumanMind:

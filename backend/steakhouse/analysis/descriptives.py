@@ -21,11 +21,12 @@ def cell_stats(cells: CellMeans) -> list[CellStats]:
         )
     else:
         keys, group_list = [()] * cells.n_subjects, [()]
+    chosen = {group: np.array([k == group for k in keys]) for group in group_list}
     for column in cells.wide.columns:
+        column_values = cells.wide[column].to_numpy(dtype=float)
+        key = column if isinstance(column, tuple) else (column,)
         for group in group_list:
-            chosen = np.array([k == group for k in keys])
-            values = cells.wide[column].to_numpy(dtype=float)[chosen]
-            key = column if isinstance(column, tuple) else (column,)
+            values = column_values[chosen[group]]
             out.append(
                 CellStats(
                     levels={

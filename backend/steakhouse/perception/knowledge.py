@@ -64,6 +64,19 @@ def sink_status(rinses: int | None, wash_time: int) -> str:
     return "clean" if rinses >= wash_time else f"dirty:{rinses}"
 
 
+def status_value(status: str, done: int) -> int | None:
+    """A station's contents as WorldState holds them, from its status (the inverse of the three
+    functions above; `done` is the station's cook/chop/wash time). "cooking" does not say how
+    far: it reads as just started."""
+    if status == "empty":
+        return None
+    if status in ("ready", "garnish", "clean"):
+        return done
+    if ":" in status:  # onion:k, dirty:k
+        return int(status.split(":", 1)[1])
+    return 0  # cooking
+
+
 def world_status(layout: Layout, state: WorldState, var: KbVariable) -> str:
     if var.kind == "grill":
         return grill_status(state.grills[var.index], layout.cook_time)
