@@ -1,78 +1,37 @@
-"""`steakhouse experiment paper-table [--runs N] [--seed S] [--layouts SET] [--json]`: the paper's
-simulation table (fov_aware vs baseline, paired by seed, on the six sim-set layouts by default):
-timesteps, actions, KB gap and interruptions per layout and overall, each with its paired test."""
+"""`steakhouse experiment SUBCOMMAND`: the simulation experiments, one module each under
+`steakhouse.cli.experiments` (paper-table, evaluate, behaviours, observability, robustness).
+
+Each module exposes `register(subparsers)` like the top-level commands; a module not present in
+this checkout is skipped, so the family can grow one file at a time. Options every sweep shares
+(workers, a Dask scheduler, the simulated human) live in `experiments/common.py`.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-import time
+import importlib
 
-from steakhouse.cli.simulate import _emit, _positive_int, parse_param
+SUBCOMMAND_MODULES: tuple[str, ...] = (
+    "steakhouse.cli.experiments.paper_table",
+    "steakhouse.cli.experiments.evaluate",
+    "steakhouse.cli.experiments.behaviours",
+    "steakhouse.cli.experiments.observability",
+    "steakhouse.cli.experiments.robustness",
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("experiment", help="reproduce the paper's experiments")
+    p = subparsers.add_parser(
+        "experiment",
+        help="the paper's simulation experiments and the evaluation protocol",
+        description="Headless experiments: fov_aware against baseline, paired by seed.",
+    )
     sub = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
-    t = sub.add_parser("paper-table", help="fov_aware vs baseline on the simulation set, paired by seed")
-    t.add_argument("--runs", type=_positive_int, default=10, help="episodes per layout and planner (default 10)")
-    t.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
-    t.add_argument("--workers", type=_positive_int, default=1, help="worker processes (default 1)")
-    t.add_argument(
-        "--param",
-        action="append",
-        type=parse_param,
-        default=[],
-        metavar="KEY=VALUE",
-        help="planner parameter for both planners (repeatable)",
-    )
-    t.add_argument(
-        "--layouts",
-        default="sim",
-        metavar="SET",
-        help=(
-            "sim (the simulation set, default), others (the original maps outside it), all, or "
-            "generated:N (N generated kitchens, seeds 0..N-1, that no planner was tuned on)"
-        ),
-    )
-    t.add_argument("--json", action="store_true", help="JSON with every episode")
-    t.set_defaults(func=run)
-
-
-def run(args: argparse.Namespace) -> int:
-    from steakhouse.sim.experiment import PLANNERS, format_paired, layout_set, paper_table
-    from steakhouse.sim.runner import format_table
-
-    if args.seed < 0:
-        print("steakhouse experiment: error: seed must be non-negative", file=sys.stderr)
-        return 2
-    try:
-        layouts = layout_set(args.layouts)
-    except ValueError as exc:
-        print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
-        return 2
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(layouts) * args.runs * len(PLANNERS), file=sys.stderr, unit="episode", leave=False)
-    try:
-        table = paper_table(
-            layouts,
-            args.runs,
-            args.seed,
-            params=dict(args.param),
-            clock=time.perf_counter,
-            workers=args.workers,
-            progress=(lambda _r: bar.update(1)) if bar is not None else None,
-        )
-    except (KeyError, ValueError) as exc:
-        print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if bar is not None:
-            bar.close()
-    if args.json:
-        return _emit(json.dumps(table.to_json(), indent=2))
-    return _emit("\n".join([format_table(table.per_layout + table.overall), "", format_paired(table)]))
+    for name in SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        module.register(sub)

@@ -1,0 +1,1 @@
+"""Sub-commands of `steakhouse experiment`, one module each (see steakhouse.cli.experiment)."""
