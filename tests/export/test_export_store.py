@@ -79,7 +79,16 @@ TRIALS_FIXED_HEADER = [
 
 def export(url: str, out: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "steakhouse.cli.main", "export", SLUG, "--out", str(out), "--database-url", url],
+        [
+            sys.executable,
+            "-m",
+            "steakhouse.cli.main",
+            "export",
+            *("--study", SLUG),
+            "--out",
+            str(out),
+            *("--database-url", url),
+        ],
         capture_output=True,
         text=True,
         timeout=300,
@@ -283,7 +292,7 @@ sys.exit(code)
 
 def _export_peak_rss_mb(url: str, out: Path) -> float:
     proc = subprocess.run(
-        [sys.executable, "-c", RSS_PROBE, "export", SLUG, "--out", str(out), "--database-url", url],
+        [sys.executable, "-c", RSS_PROBE, "export", "--study", SLUG, "--out", str(out), "--database-url", url],
         capture_output=True,
         text=True,
         timeout=600,

@@ -37,7 +37,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="FACTOR",
         help="between-subject factors (e.g. a between-subject view): a mixed-design ANOVA",
     )
-    parser.add_argument("--subject", default="participant_id", help="subject column")
+    parser.add_argument(
+        "--subject", default="participant_id", help="column naming the subject (default participant_id)"
+    )
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
     parser.add_argument(
         "--drop-incomplete",

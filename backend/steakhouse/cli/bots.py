@@ -9,7 +9,12 @@ import sys
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "bots", help="run N concurrent model participants against a server, entry to completion code"
+        "bots",
+        help="run N concurrent model participants against a server, entry to completion code",
+        description=(
+            "Run N model participants at once against a running server over the real HTTP and websocket "
+            "protocol, from entry to completion code; they know only what their frames show. Progress on stderr."
+        ),
     )
     parser.add_argument("--study", required=True, help="study slug")
     parser.add_argument("--n", type=int, default=1, help="participants at once (default 1)")

@@ -207,8 +207,15 @@ class LocalCluster:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("cluster", help="run N instances and HAProxy on loopback (demo)")
-    parser.add_argument("--instances", type=int, default=3)
+    parser = subparsers.add_parser(
+        "cluster",
+        help="run N instances and HAProxy on loopback (demo)",
+        description=(
+            "Run several `steakhouse serve` instances on one PostgreSQL behind HAProxy on loopback, to "
+            "show (and test) trials moving between instances. Needs haproxy installed."
+        ),
+    )
+    parser.add_argument("--instances", type=int, default=3, help="server instances behind the proxy (default 3)")
     parser.add_argument("--port", type=int, default=8080, help="the proxy's port (default 8080)")
     parser.add_argument(
         "--database-url",
@@ -216,7 +223,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="PostgreSQL (created if missing); default STEAKHOUSE_DATABASE_URL or the local server's 'steakhouse'",
     )
     parser.add_argument("--tick-hz", type=float, default=None, help="override every study's tick rate")
-    parser.add_argument("--studies-dir", type=Path, default=None)
+    parser.add_argument("--studies-dir", type=Path, default=None, help="study configs (default the repo's studies/)")
     parser.set_defaults(func=run)
 
 

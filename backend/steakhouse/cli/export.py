@@ -1,7 +1,8 @@
-"""`steakhouse export STUDY --out DIR`: trials/events/questionnaires/participants CSV + codebook.
+"""`steakhouse export --study STUDY --out DIR`: trials/events/questionnaires/participants CSV + codebook.
 
 Reads the database `steakhouse serve` uses (STEAKHOUSE_DATABASE_URL, else SQLite in the data
 dir; `--database-url` / `--data-dir` as for serve). It never creates or migrates a database.
+The study is named by `--study`, as in every other command; `export STUDY` (positional) still works.
 Exit codes: 0 written; 1 no such database or study; 2 bad usage.
 """
 
@@ -22,7 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "codebook.md (every column) for STUDY into DIR. Streams: bounded memory."
         ),
     )
-    parser.add_argument("study", metavar="STUDY", help="study slug")
+    parser.add_argument("--study", dest="study_option", metavar="SLUG", help="study slug")
+    parser.add_argument(
+        "study", nargs="?", default=None, metavar="STUDY", help="study slug (older positional form of --study)"
+    )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     parser.add_argument(
         "--database-url",
@@ -30,7 +34,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="SQLAlchemy URL (default: STEAKHOUSE_DATABASE_URL, else SQLite in the data dir)",
     )
     parser.add_argument("--data-dir", type=Path, default=None, help="data folder (default ./data)")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, parser=parser)
+
+
+def _study_slug(args: argparse.Namespace) -> str:
+    given = {s for s in (args.study_option, args.study) if s is not None}
+    if len(given) != 1:
+        problem = "two different studies given" if given else "the study is missing: --study SLUG"
+        args.parser.error(problem)
+    return given.pop()
 
 
 def _database_url(args: argparse.Namespace) -> str:
@@ -58,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from steakhouse.store.db import Database
     from steakhouse.store.export_files import write_export
 
+    slug = _study_slug(args)
     url = _database_url(args)
     missing = _missing_sqlite_file(url)
     if missing is not None:  # connecting would create an empty database file
@@ -66,11 +79,11 @@ def run(args: argparse.Namespace) -> int:
     db = Database(url)
     try:
         with db.session() as session:
-            study = study_store.get_study(session, slug=args.study)
+            study = study_store.get_study(session, slug=slug)
             if study is None:
                 known = ", ".join(s.slug for s in study_store.list_studies(session)) or "none"
                 print(
-                    f"steakhouse export: no study {args.study!r} (studies: {known})",
+                    f"steakhouse export: no study {slug!r} (studies: {known})",
                     file=sys.stderr,
                 )
                 return 1

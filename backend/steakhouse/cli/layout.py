@@ -20,13 +20,30 @@ LAYOUT_SUFFIXES = (".toml", ".layout")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("layout", help="layout files: validate, list")
+    parser = subparsers.add_parser(
+        "layout",
+        help="layout files: check, list, generate, import",
+        description="Kitchen layouts: validate files, list a folder, generate random kitchens.",
+    )
     sub = parser.add_subparsers(dest="layout_command", metavar="ACTION", required=True)
-    check = sub.add_parser("check", help="validate layout files (.toml or Overcooked-AI .layout)")
+    check = sub.add_parser(
+        "check",
+        help="validate layout files (.toml or Overcooked-AI .layout)",
+        description=(
+            "Validate layout TOML files and Overcooked-AI .layout files (a folder stands for the layout "
+            "files in it): each problem on stderr with file, row and column; exit 1 if any."
+        ),
+    )
     check.add_argument("files", nargs="+", type=Path, metavar="FILE", help="layout files or folders of them")
     check.set_defaults(func=run_check)
-    listing = sub.add_parser("list", help="list the layouts of a folder (default: the repository's layouts/)")
-    listing.add_argument("--layouts-dir", type=Path, default=None, metavar="DIR")
+    listing = sub.add_parser(
+        "list",
+        help="list the layouts of a folder (default: the repository's layouts/)",
+        description="List the layouts of a folder, TOML and Overcooked-AI .layout files alike: name, family, size.",
+    )
+    listing.add_argument(
+        "--layouts-dir", type=Path, default=None, metavar="DIR", help="folder to list (default the repo's layouts/)"
+    )
     listing.add_argument("--json", action="store_true", help="print the layouts as JSON")
     listing.set_defaults(func=run_list)
     gen = sub.add_parser(

@@ -26,7 +26,12 @@ from pathlib import Path
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "pilot", help="a simulated pilot: N model participants through a server, export, ANOVA report"
+        "pilot",
+        help="a simulated pilot: N model participants through a server, export, ANOVA report",
+        description=(
+            "A simulated pilot: N model participants play the study through a real server (one in this "
+            "process unless --base), then the export and the study's ANOVA report are written under --out."
+        ),
     )
     parser.add_argument("--study", required=True, help="study slug")
     parser.add_argument("--n", type=int, required=True, help="participants")

@@ -28,7 +28,12 @@ if TYPE_CHECKING:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "power", help="power of the study's ANOVA effects at each n, by simulated studies of model participants"
+        "power",
+        help="power of the study's ANOVA effects at each n, by simulated studies of model participants",
+        description=(
+            "Power of each effect of the study's ANOVA at each n, from K simulated studies of model "
+            "participants played headless (power under the model of the human, not under people)."
+        ),
     )
     parser.add_argument("--study", required=True, help="study slug")
     parser.add_argument("--n", type=int, nargs="+", required=True, metavar="N", help="participants per study")

@@ -14,7 +14,14 @@ from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("serve", help="run the study platform (web server)")
+    parser = subparsers.add_parser(
+        "serve",
+        help="run the study platform (web server)",
+        description=(
+            "Run the study platform: migrate the database, load the study configs and layouts, print "
+            "the admin token at first start, then serve participants and the dashboard."
+        ),
+    )
     parser.add_argument("--host", default=None, help="interface to bind (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=None, help="port (default 8000; 0 = any free)")
     parser.add_argument(
@@ -24,7 +31,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(default: STEAKHOUSE_DATABASE_URL, else SQLite at <data dir>/steakhouse.db)",
     )
     parser.add_argument("--data-dir", type=Path, default=None, help="data folder (default ./data)")
-    parser.add_argument("--studies-dir", type=Path, default=None, help="study configs to load")
+    parser.add_argument(
+        "--studies-dir", type=Path, default=None, help="study TOML files to load (default the repo's studies/)"
+    )
     parser.add_argument(
         "--instance-id",
         default=None,
@@ -32,7 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "unique per running instance, and kept across its restarts",
     )
     parser.add_argument("--tick-hz", type=float, default=None, help="override every study's tick rate")
-    parser.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
+    parser.add_argument(
+        "--log-level", default="info", choices=["debug", "info", "warning"], help="server log detail (default info)"
+    )
     parser.set_defaults(func=run)
 
 

@@ -62,7 +62,15 @@ def _non_negative_int(text: str) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("simulate", help="headless episodes with the simulated human")
+    p = subparsers.add_parser(
+        "simulate",
+        help="headless episodes with the simulated human",
+        description=(
+            "Play headless episodes: a robot planner with the simulated human (its FOV and KB), no "
+            "server. Prints a table, or with --json one object per episode (timesteps, actions, KB "
+            "gap, interruptions, decision times). Takes layout names, TOML or Overcooked-AI .layout files."
+        ),
+    )
     p.add_argument(
         "--layout",
         action="append",

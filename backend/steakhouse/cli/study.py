@@ -16,10 +16,19 @@ from steakhouse.study.errors import StudyError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("study", help="study configs: validate")
+    parser = subparsers.add_parser(
+        "study", help="study configs: validate", description="Study config files (TOML): validate them."
+    )
     sub = parser.add_subparsers(dest="study_command", metavar="ACTION", required=True)
-    check = sub.add_parser("check", help="validate study config files")
-    check.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    check = sub.add_parser(
+        "check",
+        help="validate study config files",
+        description=(
+            "Validate study TOML files (a folder stands for the files in it) against the layouts and "
+            "planners: each problem on stderr naming file and field; exit 1 if any."
+        ),
+    )
+    check.add_argument("files", nargs="+", type=Path, metavar="FILE", help="study TOML files or folders of them")
     check.add_argument(
         "--layouts-dir",
         type=Path,
@@ -27,6 +36,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="folder of layout TOML files (default: the repository's layouts/)",
     )
     check.set_defaults(func=run_check)
+
+
+def _expand(paths: list[Path]) -> list[Path]:
+    """Files as given; a folder stands for its study TOML files, sorted."""
+    out: list[Path] = []
+    for path in paths:
+        out.extend(sorted(path.glob("*.toml")) if path.is_dir() else [path])
+    return out
 
 
 def run_check(args: argparse.Namespace) -> int:
@@ -38,7 +55,7 @@ def run_check(args: argparse.Namespace) -> int:
     layouts = available_layouts(args.layouts_dir)
     planners = planner_names()
     ok = True
-    for path in args.files:
+    for path in _expand(args.files):
         try:
             checked = load_checked(path, layout_names=layouts, planner_names=planners)
         except StudyError as exc:
