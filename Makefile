@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 # Says whether the compiled planner modules are in use; --fresh fails when they are stale.
 NATIVE = $(BIN)/python -c 'import sys; from steakhouse import _native; sys.exit(_native.main(sys.argv[1:]))'
 
-.PHONY: serve simulate test lint format format-check bench clean cluster native native-fresh
+.PHONY: serve simulate test lint format format-check bench clean cluster native native-fresh docs
 
 # The install also compiles the planner's hot modules with mypyc (setup.py; C compiler needed,
 # else it installs pure Python and says so: same decisions, slower).
@@ -39,28 +39,34 @@ simulate: $(STAMP)
 	$(BIN)/steakhouse simulate --layout all --planner fov_aware --runs 3 $(ARGS)
 
 test: $(STAMP) native-fresh
-	$(BIN)/ruff check backend tests bench
-	$(BIN)/ruff format --check backend tests bench
+	$(BIN)/ruff check backend tests bench docs/hooks
+	$(BIN)/ruff format --check backend tests bench docs/hooks
 	$(BIN)/mypy
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 	$(BIN)/python -m pytest $(ARGS)
 
+# The documentation site (docs/ -> site/); --strict fails on a broken link or a missing page. The
+# reference pages are generated from the code at build time (docs/hooks/reference.py).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
 lint: $(STAMP)
-	$(BIN)/ruff check backend tests bench
-	$(BIN)/ruff format --check backend tests bench
+	$(BIN)/ruff check backend tests bench docs/hooks
+	$(BIN)/ruff format --check backend tests bench docs/hooks
 	$(BIN)/mypy
 
 # Rewrites the code in ruff's format (line length 120, pyproject.toml); `make test` refuses
 # unformatted code, `make format-check` says what it would change.
 format: $(STAMP)
-	$(BIN)/ruff format backend tests bench
+	$(BIN)/ruff format backend tests bench docs/hooks
 
 format-check: $(STAMP)
-	$(BIN)/ruff format --check backend tests bench
+	$(BIN)/ruff format --check backend tests bench docs/hooks
 
 bench: $(STAMP)
 	$(BIN)/python bench/engine.py
 	$(BIN)/python bench/planner.py
 
 clean:
-	rm -rf $(VENV) data test-artifacts build backend/steakhouse/_native.json
+	rm -rf $(VENV) data test-artifacts build site backend/steakhouse/_native.json
 	find backend -name '*.so' -delete

@@ -1,4 +1,4 @@
-"""`steakhouse analyze` in a subprocess: the DESIGN.md JSON contract, refusals, reports."""
+"""`steakhouse analyze` in a subprocess: the docs/architecture.md JSON contract, refusals, reports."""
 
 from __future__ import annotations
 

@@ -161,3 +161,14 @@ def test_questionnaire_answers_are_checked_against_items() -> None:
 def test_questionnaire_item_ids_must_not_clash_with_the_preset() -> None:
     text = MINIMAL + '[[questionnaire.items]]\nid = "trust"\nprompt = "again"\n'
     assert any("must be unique" in p and "trust" in p for p in problems_of(text))
+
+
+@pytest.mark.parametrize(("kb_delay", "ok"), [(0, False), (1, True), (100, True), (101, False)])
+def test_kb_delay_is_decided_once_at_the_edge(kb_delay: int, ok: bool) -> None:
+    # One rule for every consumer (engine, planners, model participants): at least 1 tick, so no
+    # consumer clamps or refuses a value the schema accepted.
+    text = MINIMAL.replace("[factors]", f"kb_delay = {kb_delay}\n[factors]", 1)
+    if ok:
+        assert parse_study_text(text, source="mini.toml").kb_delay == kb_delay
+    else:
+        assert any(p.startswith("mini.toml: kb_delay:") for p in problems_of(text))

@@ -1,7 +1,7 @@
 """Pydantic shapes of an analysis: what is asked (spec) and what comes back (results).
 
 These are the edge of the analysis layer: the CLI prints them as JSON and the admin API returns
-them, so their field names are the contract of DESIGN.md (`n_subjects`, `effects` keyed by
+them, so their field names are the contract of docs/architecture.md (`n_subjects`, `effects` keyed by
 `A`, `B`, `A:B`, each with `df1`, `df2`, `F`, `p`, `p_gg`, `eps_gg`, `np2`). Statistics that are
 undefined (no within-subject variance, an infinite F) are `None`, never NaN, so the JSON is valid.
 """

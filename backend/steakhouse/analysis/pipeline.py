@@ -86,7 +86,7 @@ class Analysis:
     cells: dict[str, CellMeans]
 
     def to_json_dict(self) -> dict[str, dict]:
-        """The DESIGN.md JSON: {dv: {n_subjects, effects, simple_effects, ...}}."""
+        """The docs/architecture.md JSON: {dv: {n_subjects, effects, simple_effects, ...}}."""
         return {dv: result.model_dump(mode="json") for dv, result in self.results.items()}
 
 

@@ -93,7 +93,7 @@ class PowerResult:
         return k / self.sims, wilson(k, self.sims)
 
     def to_json_dict(self) -> dict[str, Any]:
-        """DESIGN.md: {"effects": {"<dv> <effect>": {"<n>": {"power", "ci"}}}, "sims", "alpha"}."""
+        """docs/architecture.md: {"effects": {"<dv> <effect>": {"<n>": {"power", "ci"}}}, "sims", "alpha"}."""
         effects: dict[str, dict[str, dict[str, Any]]] = {}
         for effect in self.found:
             effects[effect] = {}

@@ -91,7 +91,7 @@ def effect_row(ss: float, ss_error: float, eps: float, df1: float, df2: float, a
 
 
 def rm_anova(cells: CellMeans) -> dict[str, EffectResult]:
-    """The ANOVA table of a complete CellMeans, keyed `A`, `B`, `A:B`, … (DESIGN.md)."""
+    """The ANOVA table of a complete CellMeans, keyed `A`, `B`, `A:B`, … (docs/architecture.md)."""
     y = cells.wide.to_numpy(dtype=float)
     n = y.shape[0]
     n_levels = [len(cells.levels[f]) for f in cells.factors]

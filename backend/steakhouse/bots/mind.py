@@ -67,7 +67,7 @@ class Choice:
     value: str
 
     def message(self) -> dict[str, str]:
-        """The websocket message (DESIGN.md client → server contract)."""
+        """The websocket message (docs/architecture.md client → server contract)."""
         if self.kind == "subtask":
             return {"type": "subtask", "name": self.value}
         return {"type": "interrupt", "action": self.value}

@@ -1,7 +1,7 @@
 """One model participant over the real protocol: entry, consent, every trial over its
 websocket, every questionnaire, the completion code. Reports what it saw.
 
-It only uses what DESIGN.md promises a browser: the HTTP API with the bearer token and
+It only uses what docs/architecture.md promises a browser: the HTTP API with the bearer token and
 `WS /ws/trials/{id}?token=`; it sees only the masked frames, and its choices come from them
 alone (bots/mind.py). Seeded through domain/seeding.py: the same seed gives the same choices
 for the same frames.
@@ -27,7 +27,7 @@ from steakhouse.domain.seeding import make_rng
 from steakhouse.perception.fov import FovConfig
 
 RECONNECTS = 5
-CLOSE_RETRY = 4503  # the server's "try again shortly" close code (DESIGN.md, docs/websocket.md)
+CLOSE_RETRY = 4503  # the server's "try again shortly" close code (docs/architecture.md, docs/websocket.md)
 RETRY_MAX_S = 2.0
 # HTTP answers that mean "not now" (rate limit, database briefly down): wait what the server's
 # Retry-After says and ask again, as a browser's participant would, up to this long in all.
@@ -100,7 +100,7 @@ class ModelParticipant:
             raise ValueError(f"seed must be non-negative, got {seed}")
         self.base_url = base_url.rstrip("/")
         self.study, self.name = study, name
-        self.seed, self.noise, self.kb_delay = seed, noise, max(1, kb_delay)
+        self.seed, self.noise, self.kb_delay = seed, noise, kb_delay
         self.keep_frames = keep_frames
         self.trial_timeout = trial_timeout
         self.frames: dict[str, list[dict[str, Any]]] = {}  # trial id -> every frame (keep_frames)

@@ -117,7 +117,7 @@ class PilotResult:
         return sum(r.ok for r in self.reports)
 
     def to_json_dict(self) -> dict[str, Any]:
-        """The `analyze --json` contract plus `n` and `seed` (DESIGN.md)."""
+        """The `analyze --json` contract plus `n` and `seed` (docs/architecture.md)."""
         return {**self.analysis.to_json_dict(), "n": self.n, "seed": self.seed}
 
 

@@ -83,7 +83,7 @@ def trial_ticks(horizon: int, time_limit_s: float | None, tick_hz: float) -> int
 @cache
 def _kitchen(layout: Layout, fov_degrees: float, kb_delay: int) -> Kitchen:
     # As the server builds a trial's kitchen (planner_pool.build_kitchen): kb_delay 0 is 1.
-    return kitchen(layout, FovConfig(degrees=fov_degrees), max(1, kb_delay))
+    return kitchen(layout, FovConfig(degrees=fov_degrees), kb_delay)
 
 
 @cache

@@ -1,4 +1,4 @@
-"""`steakhouse analyze TRIALS.csv --dv COL [--dv …] --within A B [...]` (contract: DESIGN.md).
+"""`steakhouse analyze TRIALS.csv --dv COL [--dv …] --within A B [...]` (contract: docs/architecture.md).
 
 Exit codes: 0 analysed; 1 the data cannot be analysed as asked (unreadable file, unknown column,
 subjects missing a cell without --drop-incomplete, …), with the reason on stderr; 2 bad usage.

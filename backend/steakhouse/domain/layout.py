@@ -1,6 +1,6 @@
 """Layouts: loading, validation and the static facts of a kitchen.
 
-A layout is a TOML file (see layouts/ and DESIGN.md) or an Overcooked-AI `.layout` dict literal.
+A layout is a TOML file (see layouts/ and docs/architecture.md) or an Overcooked-AI `.layout` dict literal.
 Validation collects every problem with file, row and column, so a researcher fixes a file in one
 pass instead of one error at a time.
 """

@@ -1,4 +1,4 @@
-"""Subtasks (contract names in DESIGN.md): what an agent means to do next, and how it does it.
+"""Subtasks (contract names in docs/architecture.md): what an agent means to do next, and how it does it.
 
 A subtask names a station kind and what the agent must hold to start it. Carrying one out means
 walking the shortest path to that station (paths.py) and interacting; chopping and washing repeat

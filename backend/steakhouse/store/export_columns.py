@@ -1,7 +1,7 @@
 """The columns of the CSV exports: name, type, unit and how each value is computed.
 
 One list per file, in the order the file writes them (that order is stable: new columns are
-appended, except where DESIGN.md's trials.csv contract places them: the paper's measures follow
+appended, except where docs/architecture.md's trials.csv contract places them: the paper's measures follow
 `interruptions`). The codebook is generated from these same specs, so a column cannot be
 exported without being documented. Columns that depend on the study (recruitment ids,
 questionnaire items) are built by the `*_columns` functions from an `ExportContext`.

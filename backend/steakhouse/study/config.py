@@ -148,13 +148,18 @@ class StudyConfig(_Strict):
     instructions: str = Field(min_length=1)
     counterbalance: Literal["latin_square", "permutations"] = "latin_square"
     trials_per_condition: int = Field(default=1, ge=1, le=20)
+    # Game steps per second of every trial (`steakhouse serve --tick-hz` overrides it).
     tick_hz: float = Field(default=4.0, gt=0, le=60)
+    # The human's field of view, centred on their facing: the masked frame, the KB, the measures.
     fov_degrees: float = Field(default=120.0, gt=0, le=360)
     # The view of every trial, unless `factors.view` or `between.view` makes it a factor.
     view: View | None = None
     # First person only: draw objects last seen on tiles now out of view, dimmed, as remembered.
     remember_seen: bool = False
-    kb_delay: int = Field(default=3, ge=0, le=100)
+    # Ticks an object must stay in view before the human's KB takes its new status (the paper's
+    # acknowledgement delay). At least 1: the status seen at a tick is known after that tick, as
+    # the engine, the planners and the model participants all count it.
+    kb_delay: int = Field(default=3, ge=1, le=100)
     # None: each layout's own horizon (from its TOML file).
     horizon: int | None = Field(default=None, ge=1, le=100_000)
     time_limit_s: float | None = Field(default=None, gt=0)

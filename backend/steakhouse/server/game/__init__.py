@@ -1,4 +1,4 @@
-"""The real-time game: per-trial tick loops over websockets (see DESIGN.md, websocket contract).
+"""The real-time game: per-trial tick loops over websockets (see docs/architecture.md, websocket contract).
 
 Pure parts (no I/O): messages (client message validation), frames (masked participant frame and
 full admin frame), trial_runner (one trial's state machine), metrics (per-trial metrics from

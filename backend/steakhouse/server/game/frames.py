@@ -1,6 +1,6 @@
 """Frames: what the participant's socket and the admin live view receive each tick (pure).
 
-The participant frame is masked on the server (DESIGN.md frame contract): it lists exactly the
+The participant frame is masked on the server (docs/architecture.md frame contract): it lists exactly the
 tiles the human's FOV shows, with what lies on them; station state only for visible stations;
 the robot only when it stands on a visible tile. It never carries the planner's name, the
 robot's plan or belief, or anything about a tile outside the FOV. The admin frame carries the
@@ -87,7 +87,7 @@ def participant_frame(
     ticks_left: int | None = None,
     time_left_s: float | None = None,
 ) -> dict[str, Any]:
-    """The masked frame for the participant's socket (DESIGN.md frame contract).
+    """The masked frame for the participant's socket (docs/architecture.md frame contract).
 
     `human_action` is the participant's own action of the step that led here (None before the
     first step): what they did is theirs to know, and a client that keeps its own KB needs it

@@ -1,4 +1,4 @@
-"""Client -> server websocket messages (DESIGN.md contract), validated with pydantic.
+"""Client -> server websocket messages (docs/architecture.md contract), validated with pydantic.
 
     {"type": "subtask", "name": <subtask name>}
     {"type": "interrupt", "action": "up" | "down" | "left" | "right" | "stay" | "interact"}
@@ -86,5 +86,5 @@ def parse_client_message(raw: str | bytes | None) -> SubtaskMessage | InterruptM
 
 
 def error_message(code: str, message: str, **extra: Any) -> dict[str, Any]:
-    """The server's `error` message (DESIGN.md: `code`, `message`)."""
+    """The server's `error` message (docs/architecture.md: `code`, `message`)."""
     return {"type": "error", "code": code, "message": message, **extra}

@@ -114,7 +114,7 @@ def build_kitchen(spec: PolicySpec) -> Kitchen:
     layout = resolve_layout(spec.layout, Path(spec.layouts_dir) if spec.layouts_dir else None)
     with _BUILD_LOCK:
         # kb_delay 0 means "acknowledge at once"; the KB model counts ticks in view, so 1 is that.
-        return kitchen(layout, FovConfig(degrees=spec.fov_degrees), max(1, spec.kb_delay))
+        return kitchen(layout, FovConfig(degrees=spec.fov_degrees), spec.kb_delay)
 
 
 # -- the worker process ------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Websockets (DESIGN.md contract): the participant's game and the admin live view.
+"""Websockets (docs/architecture.md contract): the participant's game and the admin live view.
 
     WS /ws/trials/{trial_id}?token=TOKEN         the participant's masked frames, their input
     WS /ws/admin/trials/{trial_id}?token=ADMIN   the full state of a trial, every tick
