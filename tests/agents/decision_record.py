@@ -28,6 +28,8 @@ from steakhouse.sim.episode import run_episode
 FIXTURE = Path(__file__).parent / "fixtures" / "planner_decisions.json"
 LAYOUTS = ("island_1", "peninsula_2", "u_shaped_3")
 PLANNERS = ("fov_aware", "baseline")
+# Extension planners, recorded on one layout each (enough to pin their decisions, cheap to replay).
+EXTENSIONS = {"fov_aware_kbcost": "u_shaped_3"}
 SEEDS = (0, 1)
 CACHE_COUNTERS = ("abstract_evals", "cache_hits")
 
@@ -38,7 +40,8 @@ def record(layouts: tuple[str, ...] = LAYOUTS, planners: tuple[str, ...] = PLANN
     out = []
     for name in layouts:
         k = kitchen(resolve_layout(name))
-        for planner in planners:
+        extra = tuple(p for p, lay in EXTENSIONS.items() if lay == name and planners == PLANNERS)
+        for planner in planners + extra:
             policy = make_policy(planner, k, {})
             for seed in SEEDS:
                 r = run_episode(k, policy, seed, record=True)

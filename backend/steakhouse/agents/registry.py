@@ -23,11 +23,17 @@ def _greedy(kitchen: Kitchen, params: dict[str, Any]) -> RobotPolicy:
     return GreedyRobot(kitchen)
 
 
-_FACTORIES: dict[str, Factory] = {"greedy": _greedy, "fov_aware": planners.fov_aware, "baseline": planners.baseline}
+_FACTORIES: dict[str, Factory] = {
+    "greedy": _greedy,
+    "fov_aware": planners.fov_aware,
+    "baseline": planners.baseline,
+    "fov_aware_kbcost": planners.fov_aware_kbcost,  # an extension: fov_aware with kb_gap_cost = 2
+}
 _VALIDATORS: dict[str, Callable[[dict[str, Any]], None]] = {
     "greedy": _no_params,
     "fov_aware": planners.validate,
     "baseline": planners.validate,
+    "fov_aware_kbcost": planners.validate,
 }
 
 

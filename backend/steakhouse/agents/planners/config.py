@@ -59,11 +59,11 @@ class PlannerConfig(BaseModel):
         "trajectories) or their max (the robot's best continuation)",
     )
     kb_gap_cost: float = Field(
-        2.0,
+        0.0,
         ge=0,
-        description="cost in V(s') per KB variable the modelled human has wrong at a rolled-out state s' "
-        "(the misperception it is left with; 2 = the time cost of a 10-step redundant trip); the baseline's "
-        "modelled KB is never wrong, so only fov_aware pays it",
+        description="an extension, not the paper's: cost in V(s') per KB variable the modelled human has wrong "
+        "at a rolled-out state s' (0 = the paper's V, Eq. 2; the planner fov_aware_kbcost sets 2, the time cost "
+        "of a 10-step redundant trip); the baseline's modelled KB is never wrong, so it never pays it",
     )
     plan_margin: float = Field(0.5, ge=0, description="Q gain needed to deviate from the plan's next step")
     belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")

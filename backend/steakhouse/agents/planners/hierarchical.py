@@ -1,4 +1,5 @@
-"""The paper's hierarchical online planner (Sec. V), shared by `fov_aware` and `baseline`.
+"""The paper's hierarchical online planner (Sec. V), shared by `fov_aware`, `baseline` and the
+extension `fov_aware_kbcost`.
 
 Each decision:
   0. update the modelled human KB (FOV-aware: the same FOV and kb_delay rules as the human;
@@ -9,8 +10,9 @@ Each decision:
   2-3. value each reached state s' by the look-ahead of abstract.py, which takes the KB reached
      at s' into account: the human's next subtask choice is made on that KB (a stale KB can
      cost a redundant trip), and only after it does the KB align with the world;
-  4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') (V(s') - λ·gap(s'))), argmax with a seeded
-     tie-break, where gap(s') is the modelled human's KB gap at s' and λ = `kb_gap_cost` (below).
+  4. Q(b, a) = Σ_s b(s) (R + γ Σ_s' T(s, a, s') V(s')), argmax with a seeded tie-break (the
+     paper's Eq. 2 V: task costs and rewards only). The extension `kb_gap_cost` λ > 0 (planner
+     `fov_aware_kbcost`) values V(s') - λ·gap(s') instead, gap(s') the modelled human's KB gap.
 
 T(s, a, s') is the frequency of reaching s' over the sampled trajectories (Sec. V-A): with
 `q_estimate = "mean"` Q(b, a) is the mean over the rounds of trajectories, i.e. the expectation
@@ -22,13 +24,14 @@ shared by all six first actions, so Q differences come from the actions. The wor
 rounds of (r, all actions) run until n_rollouts or the budget, and the answer uses the completed
 rounds (the plan's next step if none finished).
 
-Departures from the paper, each on purpose (measured: `steakhouse experiment paper-table`, see
-the README):
-- `q_estimate = "max"` (the default, the better of the two measured) values an action by its
-  best round instead of the mean: the robot chooses its own continuation, so the worth of a first
-  action is that of the best way on from it that was tried; the mean charges an action for
-  random continuation steps the robot would never take. The human's stochastic moves are still
-  averaged (each round is one sample of them under common random numbers).
+Departures from the paper, each on purpose. Their effects are measured on the development split
+only (`steakhouse experiment evaluate --split dev`, docs/results/evaluate-dev.md; the parameter
+variants by `--param`); no figure is kept here, so none goes stale:
+- `q_estimate = "max"` (the default) values an action by its best round instead of the mean:
+  the robot chooses its own continuation, so the worth of a first action is that of the best way
+  on from it that was tried; the mean charges an action for random continuation steps the robot
+  would never take. The human's stochastic moves are still averaged (each round is one sample of
+  them under common random numbers). `q_estimate = "mean"` is the paper's expectation.
 - The rounds' continuations are not uniformly random: one follows the plan, one stays in place,
   the others mix the plan's steps with random ones (`explore`): a handful of trajectories must
   contain the useful ones (a wait in the human's view), which uniform sampling rarely finds.
@@ -38,29 +41,20 @@ the README):
 - STAY has no step cost (every other robot action costs `step_cost`): waiting in the human's
   view is how the robot informs it, and a wait already pays for itself in lost time through the
   discounting of the task rewards.
-- `kb_gap_cost` λ charges V(s') for each KB variable the modelled human has wrong at s' (the
-  baseline's modelled KB is the world: it never pays). The paper's robot "balances actions that
-  advance the task with those that reduce human's KB gap" (Sec. I) and its Hypothesis 1 is a
-  smaller gap, but its V (Eq. 2) prices the KB only through the human's next subtask, and so did
-  this planner: the look-ahead takes the KB to match the world after that choice, so a
-  misperception the robot leaves behind — it shows the human the onion it carries, then sets it
-  down out of view, and "the robot holds an onion" and "the board is empty" stay wrong for a long
-  time — cost it nothing, though the human acts on it later (it will not fetch an onion while it
-  believes the robot holds one, nor chop one it does not know is there). λ prices each such
-  variable as one redundant trip's worth of time (λ = 2: about 10 steps at `time_cost` 0.2),
-  small against the task's rewards (a load earns 5-10, a delivery 100), so it decides between
-  near-equal ways to advance the task (finish a hand-off in view, come back into view after
-  changing what the robot holds) rather than hold the task up. Measured (10 seeds, paired, against the
-  same baseline): λ = 0 left the mean KB gap where the baseline's is (1.46 vs 1.47, p = 0.81);
-  λ = 1: 1.40 (p = 0.21) and one episode that ran out of time; λ = 2: 1.33 (−9 %, p = 6·10⁻⁴),
-  timesteps −10.5 %; λ = 3: 1.23 (−17 %) but timesteps only −8.0 %. λ = 2 was chosen on the
-  simulation set and holds on the other maps (−14 % gap, −8.8 % timesteps; README). Its price
-  per decision (CPU time, six sim layouts, seeds 0–1, λ = 2 and 0 interleaved, load 3.5–5):
-  pure Python p50 1.05×, p95 1.13×; with the compiled modules p50 0.96×, p95 0.93×, mean
-  1.04× (one KB comparison per rollout, and the other states it leads to).
 - The abstract search is a greedy look-ahead over subtask completions with precomputed
   distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
   preparation and little memory.
+
+An extension, not the paper's and never the default: `kb_gap_cost` λ (planner
+`fov_aware_kbcost`, λ = 2) charges V(s') for each KB variable the modelled human has wrong at s'
+(the baseline's modelled KB is the world: it never pays). The paper's V prices the KB only
+through the human's next subtask, so a misperception the robot leaves behind (it shows the human
+the onion it carries, then sets it down out of view) costs it nothing though the human acts on it
+later. λ prices each such variable as one redundant trip's worth of time (λ = 2: about 10 steps
+at `time_cost` 0.2), small against the task's rewards. It charges the robot with the very gap
+function the KB-gap outcome measure uses, so a smaller KB gap under it is partly built in: report
+it as the extension it is, beside the paper's planner (`evaluate --planner fov_aware_kbcost`,
+docs/results/).
 
 Cached across decisions (per planner, i.e. per kitchen and config): the path and FOV tables
 (Kitchen), the abstract values (AbstractValuer.cache) and the rollout steps (rollout.StepMemo:
@@ -119,8 +113,8 @@ class PlannerMemory:
 
 
 class HierarchicalPlanner:
-    def __init__(self, kitchen: Kitchen, cfg: PlannerConfig, *, fov_aware: bool) -> None:
-        self.name = "fov_aware" if fov_aware else "baseline"
+    def __init__(self, kitchen: Kitchen, cfg: PlannerConfig, *, fov_aware: bool, name: str | None = None) -> None:
+        self.name = name or ("fov_aware" if fov_aware else "baseline")
         self.cfg = cfg
         self.fov_aware = fov_aware
         # The robot's model of the human perceives with the configured FOV and delay.
