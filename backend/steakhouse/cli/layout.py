@@ -1,4 +1,4 @@
-"""`steakhouse layout check FILE…`, `steakhouse layout list` and `steakhouse layout generate`.
+"""`steakhouse layout check FILE…`, `layout list`, `layout generate` and `layout import FILE.layout`.
 
 `check` validates layout TOML files and Overcooked-AI `.layout` files (a folder stands for the
 layout files inside it). Every problem goes to stderr on its own line, naming the file and, where
@@ -14,16 +14,14 @@ import json
 import sys
 from pathlib import Path
 
-from steakhouse.domain.layout import Layout, LayoutError, LayoutProblem
-
-LAYOUT_SUFFIXES = (".toml", ".layout")
+from steakhouse.domain.layout import LAYOUT_SUFFIXES, Layout, LayoutError, LayoutProblem
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "layout",
         help="layout files: check, list, generate, import",
-        description="Kitchen layouts: validate files, list a folder, generate random kitchens.",
+        description="Kitchen layouts: validate, list a folder, generate kitchens, import Overcooked-AI files.",
     )
     sub = parser.add_subparsers(dest="layout_command", metavar="ACTION", required=True)
     check = sub.add_parser(
@@ -58,6 +56,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     gen.add_argument("--count", type=int, default=1, help="how many kitchens, seeds seed..seed+count-1")
     gen.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/generated_<seed>.toml files")
     gen.set_defaults(func=run_generate)
+    imp = sub.add_parser(
+        "import",
+        help="convert an Overcooked-AI .layout file to layout TOML",
+        description=(
+            "Convert an Overcooked-AI .layout file (read as a dict literal, never run) to a Steakhouse "
+            "layout TOML, saying on stderr what it kept, mapped or ignored. A soup kitchen (pots, no "
+            "meat, sink or board) is refused unless --map-soup (see docs/layouts.md)."
+        ),
+    )
+    imp.add_argument("file", type=Path, metavar="FILE.layout", help="the Overcooked-AI layout file")
+    imp.add_argument(
+        "--out", type=Path, default=None, metavar="DIR", help="write DIR/<name>.toml (default: print the TOML)"
+    )
+    imp.add_argument(
+        "--map-soup",
+        action="store_true",
+        help="map a soup kitchen: pot -> grill, tomato/last onion dispenser -> meat, counters -> board, sink",
+    )
+    imp.add_argument("--force", action="store_true", help="overwrite an existing DIR/<name>.toml")
+    imp.set_defaults(func=run_import)
 
 
 def expand(paths: list[Path]) -> list[Path]:
@@ -150,4 +168,30 @@ def run_generate(args: argparse.Namespace) -> int:
         path = args.out / f"{layout.name}.toml"
         path.write_text(text, encoding="utf-8")
         print(f"{path}: {layout.width}x{layout.height}, grills {len(layout.positions('P'))}")
+    return 0
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from steakhouse.domain.layout import layout_toml
+    from steakhouse.domain.layout_import import describe, import_layout
+
+    try:
+        imported = import_layout(args.file, map_soup=args.map_soup)
+    except LayoutError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return 1
+    for line in describe(imported):
+        print(f"{args.file}: {line}", file=sys.stderr)
+    text = layout_toml(imported.layout)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    target = args.out / f"{imported.layout.name}.toml"
+    if target.exists() and not args.force:
+        print(f"{target}: exists (--force overwrites)", file=sys.stderr)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    target.write_text(text, encoding="utf-8")
+    print(target)
     return 0

@@ -26,6 +26,7 @@ DEFAULTS: dict[str, int] = {"orders": 4, "cook_time": 10, "chop_time": 2, "wash_
 _ALLOWED_KEYS = frozenset({"name", "family", "description", "grid", "sim_set", *DEFAULTS})
 REQUIRED_STATIONS = tiles.REQUIRED_STATIONS
 NEIGHBOURS: tuple[Pos, ...] = tiles.NEIGHBOURS
+LAYOUT_SUFFIXES = (".toml", ".layout")
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,17 @@ def load_layout(path: str | Path) -> Layout:
 
 def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
     """Import an Overcooked-AI `.layout` file: a Python dict literal, never executed."""
+    return parse_layout(overcooked_fields(text, source)[0], source)
+
+
+# The keys of a `.layout` dict that carry over into a Steakhouse layout; the others (rewards,
+# soup recipes, shaping) have no counterpart and are reported as ignored by `layout import`.
+OVERCOOKED_KEYS = frozenset({"grid", "start_order_list", "cook_time", "chop_time", "wash_time"})
+
+
+def overcooked_fields(text: str, source: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A `.layout` dict literal read safely (`ast.literal_eval`): the layout mapping for
+    `parse_layout`, and the raw dict as written."""
     try:
         data = ast.literal_eval(text)
     except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError) as exc:
@@ -275,14 +287,15 @@ def parse_overcooked_layout(text: str, source: str = "<layout>") -> Layout:
     for key in ("cook_time", "chop_time", "wash_time"):
         if key in data:
             converted[key] = data[key]
-    return parse_layout(converted, source)
+    return converted, data
 
 
 def available_layouts(directory: Path | None = None) -> dict[str, Layout]:
     """Every valid layout in the folder, by name (invalid files raise: a study must not start)."""
     directory = directory or LAYOUTS_DIR
     found: dict[str, Layout] = {}
-    for path in sorted(directory.glob("*.toml")):
+    # Overcooked-AI .layout files count too, so a study can name one by its file's stem.
+    for path in sorted(p for p in directory.glob("*") if p.suffix in LAYOUT_SUFFIXES):
         layout = load_layout(path)
         if layout.name in found:
             raise LayoutError([LayoutProblem(str(path), f"duplicate layout name {layout.name!r}")])
