@@ -11,12 +11,20 @@ NATIVE = $(BIN)/python -c 'import sys; from steakhouse import _native; sys.exit(
 
 # The install also compiles the planner's hot modules with mypyc (setup.py; C compiler needed,
 # else it installs pure Python and says so: same decisions, slower).
+# A first run is silent for minutes otherwise (pip --quiet, then mypyc), so each step says what
+# it does and how long it takes on a 2-core machine; later runs skip all of it.
 $(STAMP): pyproject.toml setup.py
-	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@echo "steakhouse: setting up $(VENV) (first run or pyproject.toml/setup.py changed; about 2-4 min)"
+	@echo "[1/4] creating the virtual environment $(VENV) (seconds)"
+	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	@echo "[2/4] upgrading pip (seconds)"
+	@$(BIN)/python -m pip install --quiet --upgrade pip
+	@echo "[3/4] installing the pinned dependencies and compiling the planner with mypyc (about 2-3 min)"
+	@$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@echo "[4/4] checking the compiled planner modules (seconds)"
 	@$(NATIVE)
-	touch $(STAMP)
+	@touch $(STAMP)
+	@echo "steakhouse: $(VENV) ready"
 
 # Rebuild the compiled planner modules in place (backend/steakhouse/_native.py lists them).
 native: $(STAMP)

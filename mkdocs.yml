@@ -43,6 +43,7 @@ nav:
       - Simulation and experiments: guide/simulation.md
       - How the robot plans: guide/planner.md
       - Environments for training agents: environments.md
+      - Layouts and Overcooked-AI files: layouts.md
   - Reference:
       - Command line: reference/cli.md
       - Study config: reference/study-config.md
