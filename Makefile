@@ -4,6 +4,9 @@ PY ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
+# pytest-xdist processes for `make test` (each test module stays on one, so its server fixtures
+# start once); TEST_WORKERS=0 runs everything in one process.
+TEST_WORKERS ?= 2
 # Says whether the compiled planner modules are in use; --fresh fails when they are stale.
 NATIVE = $(BIN)/python -c 'import sys; from steakhouse import _native; sys.exit(_native.main(sys.argv[1:]))'
 
@@ -51,7 +54,7 @@ test: $(STAMP) native-fresh
 	$(BIN)/ruff format --check backend tests bench docs/hooks
 	$(BIN)/mypy
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
-	$(BIN)/python -m pytest $(ARGS)
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile --durations 20 $(ARGS)
 
 # The documentation site (docs/ -> site/); --strict fails on a broken link or a missing page. The
 # reference pages are generated from the code at build time (docs/hooks/reference.py).

@@ -27,6 +27,7 @@ from tests.server.wsclient import (
     stored_events,
     trial_ws,
 )
+from tests.utils.polling import wait_for
 from tests.utils.server import LiveServer
 
 
@@ -152,10 +153,9 @@ def test_disconnect_pauses_and_reconnect_resumes_at_the_same_tick(ws_server: Liv
         return frame["tick"]
 
     seen = asyncio.run(play_until(10))
-    time.sleep(0.5)
-    paused = admin_trial(ws_server, trial)
-    assert paused["status"] == "paused" and paused["last_tick"] >= seen
-    time.sleep(1.0)  # the world does not advance without the participant
+    paused = wait_for(lambda: admin_trial(ws_server, trial), lambda t: t["status"] == "paused")
+    assert paused["last_tick"] >= seen
+    time.sleep(1.0)  # the world does not advance without the participant: nothing to poll for
     assert admin_trial(ws_server, trial)["last_tick"] == paused["last_tick"]
 
     async def resume() -> dict:
@@ -167,8 +167,8 @@ def test_disconnect_pauses_and_reconnect_resumes_at_the_same_tick(ws_server: Liv
 
     resumed = asyncio.run(resume())
     assert resumed["tick"] == paused["last_tick"]
-    time.sleep(0.8)
-    rows = stored_events(ws_server, trial)
+    # The resumed ticks reach the store with the next flush.
+    rows = wait_for(lambda: stored_events(ws_server, trial), lambda rs: len(rs) >= resumed["tick"] + 3)
     assert [r["tick"] for r in rows] == list(range(len(rows)))  # no tick lost or repeated
     pause = next(p for r in rows for p in r.get("pauses", []))
     assert pause["reason"] == "disconnect" and pause["tick"] == resumed["tick"] and pause["seconds"] >= 1.0
@@ -187,12 +187,12 @@ def test_past_the_grace_window_the_trial_is_abandoned_with_its_data(ws_server: L
         await ws.close()
 
     asyncio.run(visit())
-    time.sleep(GRACE_S + 1.5)
-    detail = admin_trial(ws_server, trial)
-    assert detail["status"] == "abandoned"
+    detail = wait_for(lambda: admin_trial(ws_server, trial), lambda t: t["status"] == "abandoned", timeout=GRACE_S + 20)
     rows = stored_events(ws_server, trial)
     assert len(rows) >= 8 and detail["metrics"]["timesteps"] == len(rows)
-    assert detail["metrics"]["pause_log"] == [] or detail["metrics"]["pause_log"][0]["reason"] == "disconnect"
+    # The disconnect that was never resumed is the trial's one pause, as long as the grace window.
+    (pause,) = detail["metrics"]["pause_log"]
+    assert pause["reason"] == "disconnect" and pause["seconds"] >= GRACE_S
 
     async def late() -> None:
         ws = await open_socket(url)

@@ -182,6 +182,7 @@ class TrialLifecycle:
         if live.grace is not None and asyncio.current_task() is not live.grace:
             live.grace.cancel()
         live.drop_decision()
+        live.pauses.end()  # an abandoned trial ends inside its last pause: that pause is part of its record
         extra = {
             "pause_log": list(live.pauses.ended),
             "memory_restored": live.runner.memory_restored,
