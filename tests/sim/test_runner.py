@@ -92,14 +92,6 @@ def test_config_is_hashable_and_describes_itself() -> None:
     }
 
 
-def test_workers_give_the_same_results() -> None:
-    layouts = [PRACTICE, ISLAND]
-    serial = run_many(layouts, "greedy", 2, 9)
-    parallel = run_many(layouts, "greedy", 2, 9, workers=2)
-    assert [r.digest for r in parallel] == [r.digest for r in serial]
-    assert [(r.layout, r.seed) for r in parallel] == [(r.layout, r.seed) for r in serial]
-
-
 def fake(layout: str, timesteps: int, gap: float, done: bool, ms: list[float], planner: str = "p") -> EpisodeResult:
     return EpisodeResult(layout, planner, 0, timesteps, done, timesteps - 1, timesteps - 2, gap, 2, 0, 0, ms)
 

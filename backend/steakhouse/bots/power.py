@@ -121,14 +121,20 @@ def build_pool(
     per_level: int,
     seed: int = 0,
     workers: int | None = None,
+    scheduler: str | None = None,
     progress: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
-    """Every episode of the pool, in job order; `workers` processes (default: every core)."""
+    """Every episode of the pool, in job order; on `workers` local processes (default: every
+    core) or on the Dask cluster at `scheduler` (sim/sweep.py)."""
     jobs = episode_jobs(design, per_level, seed)
     for c in range(len(design.conditions)):
         _policy(design.conditions[c], design.fov_degrees, design.kb_delay)  # fail fast on a bad planner
     return map_ordered(
-        play_episode, [(design, *job) for job in jobs], workers=workers or os.cpu_count() or 1, progress=progress
+        play_episode,
+        [(design, *job) for job in jobs],
+        workers=workers or os.cpu_count() or 1,
+        scheduler=scheduler,
+        progress=progress,
     )
 
 

@@ -21,6 +21,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from steakhouse.cli.experiments.common import add_scheduler_option, positive_int, progress_bar
+
 if TYPE_CHECKING:
     from steakhouse.bots.power import PowerDesign
     from steakhouse.study.config import StudyConfig
@@ -47,7 +49,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="episodes per condition and trait level in the pool (default 8: 48 per condition)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the episodes and the resampling (default 0)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=None, help="local processes, a Dask cluster (default: every core)"
+    )
+    add_scheduler_option(parser)
     parser.add_argument("--studies-dir", type=Path, default=None, help="study configs (default the repo's studies/)")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
     parser.set_defaults(func=run)
@@ -73,8 +78,6 @@ def _problem(message: str, code: int) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from steakhouse.analysis.power import CAVEAT, format_power_table, simulate_power
     from steakhouse.bots.power import build_pool, by_condition
     from steakhouse.cli.study_source import find_study
@@ -95,12 +98,17 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     levels = len(design.levels)
     episodes = len(design.conditions) * levels * args.per_level
-    with tqdm(total=episodes, desc="episodes", unit="ep", file=sys.stderr) as bar:
+    with progress_bar(episodes, "ep", "episodes") as progress:
         pool = build_pool(
-            design, per_level=args.per_level, seed=args.seed, workers=workers, progress=lambda _: bar.update(1)
+            design,
+            per_level=args.per_level,
+            seed=args.seed,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=progress,
         )
     played = time.perf_counter() - start
-    with tqdm(total=args.sims * len(ns), desc="simulated studies", unit="study", file=sys.stderr) as bar:
+    with progress_bar(args.sims * len(ns), "study", "simulated studies") as progress:
         result = simulate_power(
             by_condition(pool),
             DEFAULT_WITHIN,
@@ -109,12 +117,13 @@ def run(args: argparse.Namespace) -> int:
             sims=args.sims,
             alpha=args.alpha,
             rng=make_rng(args.seed, "episode", 1),
-            progress=lambda: bar.update(1),
+            progress=(lambda: progress(None)) if progress else None,
         )
     total = time.perf_counter() - start
+    where = args.scheduler or f"{workers} processes"
     timing = (
         f"{episodes} episodes ({len(design.conditions)} conditions × {levels} trait levels × {args.per_level}) "
-        f"in {played:.1f} s on {workers} processes; {args.sims * len(ns)} simulated studies; {total:.1f} s in all"
+        f"in {played:.1f} s on {where};  {args.sims * len(ns)} simulated studies; {total:.1f} s in all"
     )
     if args.json:
         body = result.to_json_dict()

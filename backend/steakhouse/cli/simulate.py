@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from steakhouse.cli.experiments.common import add_scheduler_option, progress_bar
+from steakhouse.cli.experiments.common import positive_int as _positive_int
 from steakhouse.domain.layout import Layout, LayoutError
 
 
@@ -39,16 +41,6 @@ def parse_param(text: str) -> tuple[str, Any]:
             except ValueError:
                 continue
     return key, value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
 
 
 def _non_negative_int(text: str) -> int:
@@ -103,7 +95,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="wall-clock budget per robot decision (runs then depend on machine speed)",
     )
-    p.add_argument("--workers", type=_positive_int, default=1, help="worker processes (default: 1)")
+    p.add_argument(
+        "--workers", type=_positive_int, default=1, help="local worker processes (default 1; >1 starts a Dask cluster)"
+    )
+    add_scheduler_option(p)
     p.set_defaults(func=run)
 
 
@@ -151,26 +146,20 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         return _error(str(exc))
 
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(layouts) * args.runs, file=sys.stderr, unit="episode", leave=False)
     try:
-        results = run_many(
-            layouts,
-            config,
-            args.runs,
-            args.seed,
-            clock=time.perf_counter,
-            workers=args.workers,
-            progress=(lambda _r: bar.update(1)) if bar is not None else None,
-        )
+        with progress_bar(len(layouts) * args.runs) as progress:
+            results = run_many(
+                layouts,
+                config,
+                args.runs,
+                args.seed,
+                clock=time.perf_counter,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=progress,
+            )
     except (KeyError, ValueError) as exc:  # a planner refusing its parameters
         return _error(str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc))
-    finally:
-        if bar is not None:
-            bar.close()
 
     if args.json:
         by_name = {lay.name: lay for lay in layouts}

@@ -21,7 +21,7 @@ from scipy import stats
 
 from steakhouse.domain.layout import Layout, available_layouts, generate_layout, sim_set
 from steakhouse.sim.episode import EpisodeResult
-from steakhouse.sim.runner import Summary, make_config, run_many, summarise
+from steakhouse.sim.runner import Summary, episode_jobs, make_config, map_ordered, run_one, summarise
 
 PLANNERS = ("fov_aware", "baseline")
 METRICS = ("timesteps", "actions", "kb_gap_mean", "interruptions")
@@ -101,12 +101,14 @@ def paper_table(
     params: dict[str, Any] | None = None,
     clock: Callable[[], float] | None = None,
     workers: int = 1,
+    scheduler: str | None = None,
     progress: Callable[[EpisodeResult], None] | None = None,
 ) -> PaperTable:
-    results: list[EpisodeResult] = []
-    for planner in PLANNERS:
-        cfg = make_config(planner, params)
-        results += run_many(layouts, cfg, runs, seed, clock=clock, workers=workers, progress=progress)
+    # Both planners' episodes in one sweep: one cluster, and no worker idles between planners.
+    jobs = [
+        job for planner in PLANNERS for job in episode_jobs(layouts, make_config(planner, params), runs, seed, clock)
+    ]
+    results = map_ordered(run_one, jobs, workers=workers, scheduler=scheduler, progress=progress)
     per_layout = {
         lay.name: {m: paired_test([r for r in results if r.layout == lay.name], m) for m in METRICS} for lay in layouts
     }

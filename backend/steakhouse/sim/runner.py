@@ -4,9 +4,9 @@
 `run_many` runs `runs` episodes per layout with seeds seed, seed+1, …, the same seeds on every
 layout (and for every planner, when the caller compares planners), so results pair up by
 (layout, seed). Kitchens and policies are built once per layout before any episode runs, so a bad
-planner name or parameter fails at once. With `workers > 1` episodes run in worker processes;
-results come back in the same order and are identical, since an episode is a pure function of
-its seed (unless a wall-clock budget is given).
+planner name or parameter fails at once. With `workers > 1` (or a Dask `scheduler`) episodes run
+on a Dask cluster (sim/sweep.py); results come back in the same order and are identical, since an
+episode is a pure function of its seed (unless a wall-clock budget is given).
 
 `summarise` groups results (by layout and planner, by default) into mean ± sd rows and
 `format_table` prints them. Timing uses the clock the caller passes in (the CLI passes
@@ -15,9 +15,7 @@ time.perf_counter); this module never reads a clock itself.
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 from typing import Any, TypeVar
@@ -30,6 +28,7 @@ from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import Layout
 from steakhouse.perception.fov import FovConfig
 from steakhouse.sim.episode import EpisodeResult, run_episode
+from steakhouse.sim.sweep import run_jobs
 
 Clock = Callable[[], float]
 T = TypeVar("T")
@@ -122,16 +121,27 @@ def run_many(
     *,
     clock: Clock | None = None,
     workers: int = 1,
+    scheduler: str | None = None,
     progress: Callable[[EpisodeResult], None] | None = None,
     **config: Any,
 ) -> list[EpisodeResult]:
     """`runs` episodes per layout, seeds seed … seed+runs-1, layout-major order.
 
     `planner` is a planner name (then `params` and the keyword options of make_config apply) or a
-    ready RunConfig. `clock` times each decision (must be picklable with workers > 1, e.g.
-    time.perf_counter). `progress` is called with each finished episode, in completion order.
+    ready RunConfig. `clock` times each decision (must be picklable with workers > 1 or a
+    scheduler, e.g. time.perf_counter). `progress` is called with each finished episode, in
+    completion order.
     """
     cfg = planner if isinstance(planner, RunConfig) else make_config(planner, params, **config)
+    jobs = episode_jobs(layouts, cfg, runs, seed, clock)
+    return map_ordered(run_one, jobs, workers=workers, scheduler=scheduler, progress=progress)
+
+
+def episode_jobs(
+    layouts: Sequence[Layout], cfg: RunConfig, runs: int, seed: int, clock: Clock | None = None
+) -> list[tuple[Layout, RunConfig, int, Clock | None]]:
+    """The `run_one` arguments of run_many's episodes, checked before any runs (several batches
+    can then go to one sweep: `map_ordered(run_one, jobs_a + jobs_b, ...)`)."""
     if runs < 1:
         raise ValueError(f"runs must be >= 1, got {runs}")
     if seed < 0:
@@ -142,8 +152,7 @@ def run_many(
         raise ValueError("a time budget needs a clock")
     for layout in layouts:
         _policy(layout, cfg)  # fail fast on an unknown planner or a bad parameter
-    jobs = [(layout, cfg, s, clock) for layout in layouts for s in range(seed, seed + runs)]
-    return map_ordered(run_one, jobs, workers=workers, progress=progress)
+    return [(layout, cfg, s, clock) for layout in layouts for s in range(seed, seed + runs)]
 
 
 def map_ordered(
@@ -152,27 +161,13 @@ def map_ordered(
     *,
     workers: int,
     progress: Callable[[T], None] | None = None,
+    scheduler: str | None = None,
 ) -> list[T]:
-    """`fn(*job)` for every job, results in job order; in `workers` processes when > 1 (`fn` and
-    the jobs must pickle). `progress` gets each result as it comes, in completion order."""
-    if workers <= 1 or len(jobs) == 1:
-        results = []
-        for job in jobs:
-            result = fn(*job)
-            results.append(result)
-            if progress:
-                progress(result)
-        return results
-    out: list[T | None] = [None] * len(jobs)
-    # spawn, not fork: the caller (a server, a notebook) may have threads running.
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            result = future.result()
-            out[futures[future]] = result
-            if progress:
-                progress(result)
-    return [r for r in out if r is not None]
+    """`fn(*job)` for every job, results in job order: here when `workers` <= 1, else on a local
+    Dask cluster of `workers` processes, or on the existing cluster at `scheduler`
+    (tcp://HOST:PORT); sim/sweep.py says how. `fn` and the jobs must pickle. `progress` gets
+    each result as it comes, in completion order."""
+    return run_jobs(fn, jobs, workers=workers, scheduler=scheduler, progress=progress)
 
 
 # --- summaries -----------------------------------------------------------------------------------
@@ -287,4 +282,14 @@ def format_table(rows: Sequence[Summary]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["RunConfig", "Summary", "format_table", "make_config", "map_ordered", "run_many", "run_one", "summarise"]
+__all__ = [
+    "RunConfig",
+    "Summary",
+    "episode_jobs",
+    "format_table",
+    "make_config",
+    "map_ordered",
+    "run_many",
+    "run_one",
+    "summarise",
+]

@@ -9,7 +9,7 @@ import json
 import sys
 import time
 
-from steakhouse.cli.experiments.common import add_sweep_options
+from steakhouse.cli.experiments.common import add_sweep_options, progress_bar
 from steakhouse.cli.simulate import _emit, _positive_int, parse_param
 
 
@@ -55,27 +55,21 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
         return 2
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(layouts) * args.runs * len(PLANNERS), file=sys.stderr, unit="episode", leave=False)
     try:
-        table = paper_table(
-            layouts,
-            args.runs,
-            args.seed,
-            params=dict(args.param),
-            clock=time.perf_counter,
-            workers=args.workers,
-            progress=(lambda _r: bar.update(1)) if bar is not None else None,
-        )
+        with progress_bar(len(layouts) * args.runs * len(PLANNERS)) as progress:
+            table = paper_table(
+                layouts,
+                args.runs,
+                args.seed,
+                params=dict(args.param),
+                clock=time.perf_counter,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=progress,
+            )
     except (KeyError, ValueError) as exc:
         print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
         return 2
-    finally:
-        if bar is not None:
-            bar.close()
     if args.json:
         return _emit(json.dumps(table.to_json(), indent=2))
     return _emit("\n".join([format_table(table.per_layout + table.overall), "", format_paired(table)]))
