@@ -89,6 +89,8 @@ def test_config_is_hashable_and_describes_itself() -> None:
         "kb_delay": 2,
         "horizon": PRACTICE.horizon,
         "perfect_human": False,
+        "human": "greedy",  # the simulated human (agents/humans/), greedy unless the run says otherwise
+        "human_params": {},
     }
 
 

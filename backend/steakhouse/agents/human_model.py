@@ -208,7 +208,13 @@ class GreedyHuman:
         return False
 
     def act(self, mind: HumanMind, state: WorldState, rng: np.random.Generator) -> tuple[Action, HumanMind]:
-        name = self.choose(mind, state, rng)
+        return self.pursue(mind, state, self.choose(mind, state, rng), rng)
+
+    def pursue(
+        self, mind: HumanMind, state: WorldState, name: str, rng: np.random.Generator
+    ) -> tuple[Action, HumanMind]:
+        """The next action of subtask `name` and the mind that pursues it (`act` after its choice;
+        the other simulated humans, agents/humans/, choose otherwise and walk the same way)."""
         k = self.kitchen
         stations = self._believed(mind.kb.values) if self._several else None
         action = subtasks.next_action(k.layout, k.paths, state, HUMAN, name, rng, stations)

@@ -1,10 +1,13 @@
 """`steakhouse simulate`: headless episodes of the simulated human with a robot planner.
 
     steakhouse simulate --layout NAME|PATH|all --planner NAME --runs N --seed S [--json]
+                        [--human NAME [--human-param KEY=VALUE ...]]
 
 Seeds of the runs are S, S+1, … on every layout. `--json` prints a list with one object per
 episode (EpisodeResult.summary() plus the settings used); otherwise a table of mean ± sd per
-layout, with a progress bar on stderr when stderr is a terminal. Bad input (unknown layout or
+layout, with a progress bar on stderr when stderr is a terminal. `--human` picks the simulated
+human (agents/humans/: greedy by default); the robot's model of the human stays the greedy one,
+and the JSON rows say which human played (`human`, `human_params`). Bad input (unknown layout or
 planner, a bad parameter) is one line on stderr and exit 2.
 """
 
@@ -16,31 +19,11 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
-from steakhouse.cli.experiments.common import add_scheduler_option, progress_bar
+from steakhouse.cli.experiments.common import add_human_options, add_scheduler_option, human_from_args, progress_bar
 from steakhouse.cli.experiments.common import positive_int as _positive_int
+from steakhouse.cli.params import parse_param
 from steakhouse.domain.layout import Layout, LayoutError
-
-
-def parse_param(text: str) -> tuple[str, Any]:
-    """`key=value`, the value read as bool (true/false), int, float, or else kept as a string."""
-    key, sep, raw = text.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
-    value: Any
-    raw = raw.strip()
-    if raw.lower() in ("true", "false"):
-        value = raw.lower() == "true"
-    else:
-        for convert in (int, float, str):
-            try:
-                value = convert(raw)
-                break
-            except ValueError:
-                continue
-    return key, value
 
 
 def _non_negative_int(text: str) -> int:
@@ -99,6 +82,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--workers", type=_positive_int, default=1, help="local worker processes (default 1; >1 starts a Dask cluster)"
     )
     add_scheduler_option(p)
+    add_human_options(p)
     p.set_defaults(func=run)
 
 
@@ -138,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
             horizon=args.horizon,
             perfect_human=args.perfect_human,
             budget_seconds=args.budget,
+            human=human_from_args(args),
         )
     except LayoutError as exc:
         return _error("invalid layout:\n" + "\n".join(str(p) for p in exc.problems))

@@ -15,7 +15,7 @@ import numpy as np
 
 from steakhouse.agents.base import Budget, RobotPolicy
 from steakhouse.agents.context import Kitchen
-from steakhouse.agents.human_model import GreedyHuman
+from steakhouse.agents.humans import GREEDY, HumanSpec
 from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import chain_digest, initial_state
 from steakhouse.sim.measures import trial_measures
@@ -82,14 +82,18 @@ def run_episode(
     clock: Callable[[], float] | None = None,
     budget_seconds: float | None = None,
     record: bool = False,
+    human: HumanSpec = GREEDY,
 ) -> EpisodeResult:
     """One episode through the tick core; its measures come from its rows (sim/measures.py).
-    `record` keeps the rows (with the robot's decision info) as `trajectory`, for replay."""
+    `record` keeps the rows (with the robot's decision info) as `trajectory`, for replay.
+    `human` is the simulated human (agents/humans/); `kitchen` is the robot's (what its planner
+    models), and the human's KB, FOV and KB gap are measured on the human's own perception."""
     layout = kitchen.layout
     horizon = horizon or layout.horizon
-    human = GreedyHuman(kitchen, perfect_perception=perfect_human)
+    person = human.build(kitchen, perfect_perception=perfect_human)
+    perceived = person.kitchen
     state = initial_state(layout)
-    mind = human.initial(state)
+    mind = person.initial(state)
     memory = robot.initial_memory(state)
     events: tuple = ()
     rows: list[dict[str, Any]] = []
@@ -97,14 +101,14 @@ def run_episode(
     times: list[float] = []
     budget = Budget(seconds=budget_seconds, clock=clock) if budget_seconds else None
     while not state.done and state.tick < horizon:
-        h_action, mind = human.act(mind, state, make_rng(seed, "human", state.tick))
+        h_action, mind = person.act(mind, state, make_rng(seed, "human", state.tick))
         t0 = clock() if clock else 0.0
         decision = robot.decide(state, memory, events, make_rng(seed, "robot", state.tick), budget)
         if clock:
             times.append((clock() - t0) * 1000.0)
         memory = decision.memory
         tick = advance(
-            kitchen,
+            perceived,
             state,
             mind.kb,
             (h_action, decision.action),

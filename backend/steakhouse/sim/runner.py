@@ -16,7 +16,7 @@ time.perf_counter); this module never reads a clock itself.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from typing import Any, TypeVar
 
@@ -24,6 +24,7 @@ import numpy as np
 
 from steakhouse.agents.base import RobotPolicy
 from steakhouse.agents.context import kitchen
+from steakhouse.agents.humans import GREEDY, HumanSpec
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import Layout
 from steakhouse.perception.fov import FovConfig
@@ -45,6 +46,7 @@ class RunConfig:
     horizon: int | None = None  # None: each layout's own horizon
     perfect_human: bool = False
     budget_seconds: float | None = None  # per decision; needs a clock; breaks bit-for-bit replay
+    human: HumanSpec = GREEDY  # the simulated human (agents/humans/); the robot's model is unchanged
 
     @property
     def params_dict(self) -> dict[str, Any]:
@@ -60,6 +62,7 @@ class RunConfig:
             "kb_delay": self.kb_delay,
             "horizon": self.horizon or layout.horizon,
             "perfect_human": self.perfect_human,
+            **self.human.describe(),
         }
 
 
@@ -72,6 +75,7 @@ def make_config(
     horizon: int | None = None,
     perfect_human: bool = False,
     budget_seconds: float | None = None,
+    human: HumanSpec = GREEDY,
 ) -> RunConfig:
     if kb_delay < 1:
         raise ValueError(f"kb_delay must be >= 1, got {kb_delay}")
@@ -87,11 +91,17 @@ def make_config(
         horizon=horizon,
         perfect_human=perfect_human,
         budget_seconds=budget_seconds,
+        human=human,
     )
 
 
-@lru_cache(maxsize=32)
 def _policy(layout: Layout, config: RunConfig) -> RobotPolicy:
+    # The simulated human is no part of the robot: one policy serves every human of a sweep.
+    return _robot_policy(layout, replace(config, human=GREEDY))
+
+
+@lru_cache(maxsize=32)
+def _robot_policy(layout: Layout, config: RunConfig) -> RobotPolicy:
     # One policy per (layout, config) and process: policies hold only static tables.
     return make_policy(config.planner, kitchen(layout, config.fov, config.kb_delay), config.params_dict)
 
@@ -109,6 +119,7 @@ def run_one(
         clock=clock,
         budget_seconds=config.budget_seconds,
         record=record,
+        human=config.human,
     )
 
 

@@ -1,5 +1,6 @@
 """Options shared by the sweep commands (`experiment *`, `simulate`, `power`): where the episodes
-run (`--workers`, `--scheduler`) and the progress bar."""
+run (`--workers`, `--scheduler`), the simulated human (`--human`, `--human-param`) and the
+progress bar."""
 
 from __future__ import annotations
 
@@ -7,7 +8,12 @@ import argparse
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from steakhouse.cli.params import parse_param
+
+if TYPE_CHECKING:
+    from steakhouse.agents.humans import HumanSpec
 
 
 def positive_int(text: str) -> int:
@@ -48,6 +54,34 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
         "--workers", type=positive_int, default=1, help="local worker processes (default 1; >1 starts a Dask cluster)"
     )
     add_scheduler_option(p)
+
+
+def add_human_options(p: argparse.ArgumentParser) -> None:
+    """`--human NAME [--human-param KEY=VALUE ...]`: the simulated human (greedy by default);
+    read them back with `human_from_args`."""
+    from steakhouse.agents.humans import human_names
+
+    p.add_argument(
+        "--human",
+        default="greedy",
+        metavar="NAME",
+        help=f"simulated human model: {', '.join(human_names())} (default: greedy)",
+    )
+    p.add_argument(
+        "--human-param",
+        action="append",
+        type=parse_param,
+        default=[],
+        metavar="KEY=VALUE",
+        help="a parameter of the human model (repeatable; inf for 'never')",
+    )
+
+
+def human_from_args(args: argparse.Namespace) -> HumanSpec:
+    """The validated human of `add_human_options`; ValueError (a clear message) if it is wrong."""
+    from steakhouse.agents.humans import make_human
+
+    return make_human(args.human, dict(args.human_param))
 
 
 @contextmanager

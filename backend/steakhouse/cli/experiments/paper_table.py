@@ -10,7 +10,8 @@ import sys
 import time
 
 from steakhouse.cli.experiments.common import add_sweep_options, progress_bar
-from steakhouse.cli.simulate import _emit, _positive_int, parse_param
+from steakhouse.cli.params import parse_param
+from steakhouse.cli.simulate import _emit, _positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -1,0 +1,52 @@
+"""`--human NAME [--human-param KEY=VALUE]` on `steakhouse simulate`: the human played is in the
+JSON rows, greedy is the default, and a bad model or parameter is one clear line and exit 2."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from steakhouse.cli.main import main
+
+
+def simulate(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(["simulate", "--layout", "practice", "--runs", "2", *argv])
+    except SystemExit as exc:  # argparse refusals
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_the_human_is_named_in_the_rows_and_greedy_by_default(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = simulate(capsys, "--json")
+    assert code == 0, err
+    default = json.loads(out)
+    assert [(r["human"], r["human_params"]) for r in default] == [("greedy", {})] * 2
+    code, out, err = simulate(capsys, "--json", "--human", "slow", "--human-param", "k=3")
+    assert code == 0, err
+    slow = json.loads(out)
+    assert [(r["human"], r["human_params"]) for r in slow] == [("slow", {"k": 3})] * 2
+    assert [r["digest"] for r in slow] != [r["digest"] for r in default]
+    code, out, err = simulate(capsys, "--json", "--human", "forgetful", "--human-param", "forget_after=inf")
+    assert code == 0, err
+    never = json.loads(out)
+    assert [r["human_params"] for r in never] == [{"forget_after": None}] * 2
+    assert [r["digest"] for r in never] == [r["digest"] for r in default]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--human", "greddy"], "unknown human model 'greddy' (did you mean 'greedy'?)"),
+        (["--human", "epsilon", "--human-param", "eps=0.1"], "no parameter 'eps' (did you mean 'epsilon'?)"),
+        (["--human", "slow", "--human-param", "k=0"], "k must be in [1, 100], got 0"),
+        (["--human", "slow", "--human-param", "k"], "argument --human-param: expected key=value, got 'k'"),
+    ],
+)
+def test_a_bad_human_is_one_clear_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    code, out, err = simulate(capsys, *argv)
+    assert code == 2 and out == ""
+    assert message in err and "Traceback" not in err
