@@ -31,7 +31,7 @@ from scipy import stats
 from steakhouse.domain.layout import Layout, available_layouts, generate_layout
 from steakhouse.repo import REPO_ROOT
 from steakhouse.sim.episode import EpisodeResult
-from steakhouse.sim.runner import make_config, run_many
+from steakhouse.sim.runner import episode_jobs, make_config, map_ordered, run_one
 
 PROTOCOL = REPO_ROOT / "experiments" / "protocol.toml"
 MEASURES = ("timesteps", "actions", "kb_gap_mean", "interruptions")
@@ -230,7 +230,7 @@ def _pair_up(set_name: str, fov: Sequence[EpisodeResult], base: Sequence[Episode
     pairs = []
     for r in fov:
         other = by_key.get((r.layout, r.seed))
-        if other is None:  # run_many plays the same (layout, seed) jobs for both: a bug if reached
+        if other is None:  # both planners play the same (layout, seed) jobs: a bug if reached
             raise RuntimeError(f"{set_name}: no baseline episode for {r.layout} seed {r.seed}")
         pairs.append(Pair(set_name, r.layout, r.seed, r, other))
     return pairs
@@ -257,21 +257,30 @@ def evaluate(
     baseline: str = "baseline",
     params: dict[str, Any] | None = None,
     clock: Callable[[], float] | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
     progress: Callable[[EpisodeResult], None] | None = None,
-    **sweep: Any,
 ) -> Evaluation:
     """Run `split` of the protocol: each set's kitchens × its first `runs` episode seeds (all of
-    them by default), `planner` and `baseline` on the same seeds with the same `params`. `sweep`
-    goes to run_many as it is (`workers=N`, ...)."""
+    them by default), `planner` and `baseline` on the same seeds with the same `params`; every
+    episode of the split in one sweep (runner.map_ordered: `workers` local processes or the Dask
+    cluster at `scheduler`), so no worker idles between sets or planners."""
     protocol = protocol or load_protocol()
     sets = protocol.split_sets(split)
-    configs = [make_config(planner, params), make_config(baseline, params)]
-    pairs: dict[str, list[Pair]] = {}
+    configs = (make_config(planner, params), make_config(baseline, params))
+    batches = []  # (set, config index, its jobs)
     for s in sets:
-        n = _runs(s, runs)
-        kitchens = s.kitchens()
-        fov, base = (run_many(kitchens, c, n, s.seed, clock=clock, progress=progress, **sweep) for c in configs)
-        pairs[s.name] = _pair_up(s.name, fov, base)
+        kitchens, n = s.kitchens(), _runs(s, runs)
+        batches += [(s.name, i, episode_jobs(kitchens, c, n, s.seed, clock)) for i, c in enumerate(configs)]
+    results = iter(
+        map_ordered(
+            run_one, [j for *_, jobs in batches for j in jobs], workers=workers, scheduler=scheduler, progress=progress
+        )
+    )
+    played: dict[str, list[list[EpisodeResult]]] = {s.name: [[], []] for s in sets}
+    for name, i, jobs in batches:
+        played[name][i] = [next(results) for _ in jobs]
+    pairs = {name: _pair_up(name, fov, base) for name, (fov, base) in played.items()}
     return Evaluation(split, planner, baseline, pairs)
 
 

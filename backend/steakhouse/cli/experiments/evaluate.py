@@ -9,8 +9,8 @@ import json
 import sys
 from pathlib import Path
 
-from steakhouse.cli.experiments.common import add_sweep_options
-from steakhouse.cli.simulate import _emit, _positive_int, parse_param
+from steakhouse.cli.experiments.common import add_sweep_options, positive_int, progress_bar
+from steakhouse.cli.simulate import _emit, parse_param
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     e.add_argument("--split", required=True, choices=("dev", "heldout", "all"), help="which split of the protocol")
-    e.add_argument("--runs", type=_positive_int, default=None, help="play only the first N episode seeds of every set")
+    e.add_argument("--runs", type=positive_int, default=None, help="play only the first N episode seeds of every set")
     add_sweep_options(e)
     e.add_argument(
         "--protocol", type=Path, default=None, metavar="PATH", help="protocol file (default experiments/protocol.toml)"
@@ -60,29 +60,22 @@ def run(args: argparse.Namespace) -> int:
         total = planned_episodes(protocol, args.split, args.runs)
     except ValueError as exc:
         return _error(str(exc))
-    sweep = {"workers": args.workers}
-    if getattr(args, "scheduler", None):  # a Dask scheduler, where the sweep options offer one
-        sweep["scheduler"] = args.scheduler
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=total, file=sys.stderr, unit="episode", leave=False)
     try:
-        result = evaluate(
-            args.split,
-            args.runs,
-            protocol=protocol,
-            planner=args.planner,
-            params=dict(args.param),
-            progress=(lambda _r: bar.update(1)) if bar is not None else None,
-            **sweep,
-        )
-    except (KeyError, ValueError) as exc:
-        return _error(str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc))
-    finally:
-        if bar is not None:
-            bar.close()
+        with progress_bar(total) as progress:
+            result = evaluate(
+                args.split,
+                args.runs,
+                protocol=protocol,
+                planner=args.planner,
+                params=dict(args.param),
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=progress,
+            )
+    except KeyError as exc:  # an unknown planner: its message, not the KeyError's quoting
+        return _error(str(exc.args[0]) if exc.args else str(exc))
+    except ValueError as exc:
+        return _error(str(exc))
     if args.json:
         return _emit(json.dumps(result.to_json(), indent=2))
     return _emit(format_evaluation(result))
