@@ -1,5 +1,7 @@
 """Builds the planner's hot modules with mypyc (backend/steakhouse/_native.py lists them and
-explains the guard). Everything else is in pyproject.toml.
+explains the guard), and ships the repository's top-level data folders (layouts/, studies/,
+frontend/, migrations/) inside the package as `steakhouse/_data/...` (steakhouse/repo.py finds
+them there through importlib.resources). Everything else is in pyproject.toml.
 
 The compiled modules are optional: with STEAKHOUSE_PURE=1, without a C compiler, or when mypyc
 fails, the package installs as pure Python (the same decisions, slower) and says so.
@@ -7,28 +9,44 @@ fails, the package installs as pure Python (the same decisions, slower) and says
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
 from setuptools import setup
 from setuptools.command.build_ext import build_ext
+from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 BACKEND = HERE / "backend"
 RECORD = "_native.json"
+DATA = ("layouts", "studies", "frontend", "migrations")  # repo.py's SHIPPED
+DATA_PACKAGE_DIR = "_data"  # repo.py's DATA_PACKAGE_DIR
 
 
 def compiled_sources() -> tuple[str, ...]:
     native = BACKEND / "steakhouse" / "_native.py"
     if not native.exists():  # a dependency-only install (the Dockerfile's first layer)
         return ()
-    scope: dict = {"__file__": str(native), "__name__": "_native"}
-    # Run standalone (it defines names and imports only the standard library): COMPILED is read.
-    exec(compile(native.read_text(), str(native), "exec"), scope)
-    return tuple(s for s in scope["COMPILED"] if (BACKEND / s).exists())
+    return tuple(s for s in read_compiled(native.read_text()) if (BACKEND / s).exists())
+
+
+def read_compiled(source: str) -> tuple[str, ...]:
+    """The COMPILED tuple of _native.py's source, read as a literal (nothing of it is run)."""
+    for node in ast.parse(source).body:
+        target = node.target if isinstance(node, ast.AnnAssign) else None
+        if isinstance(node, ast.Assign) and len(node.targets) == 1:
+            target = node.targets[0]
+        if isinstance(target, ast.Name) and target.id == "COMPILED" and node.value is not None:
+            value = ast.literal_eval(node.value)
+            if not (isinstance(value, tuple) and all(isinstance(s, str) for s in value)):
+                raise ValueError("_native.py: COMPILED must be a tuple of source paths")
+            return value
+    raise ValueError("_native.py defines no COMPILED tuple")
 
 
 def say(message: str) -> None:
@@ -75,6 +93,22 @@ class NativeBuild(build_ext):
         return outputs
 
 
+class BuildWithData(build_py):
+    """build_py that also copies the data folders into the built package (a wheel carries them;
+    an editable install reads the repository's own folders instead, see steakhouse/repo.py)."""
+
+    def run(self) -> None:
+        super().run()
+        if getattr(self, "editable_mode", False):
+            return
+        for name in DATA:
+            source = HERE / name
+            if not source.is_dir():  # a dependency-only install (the Dockerfile's first layer)
+                continue
+            target = Path(self.build_lib) / "steakhouse" / DATA_PACKAGE_DIR / name
+            shutil.copytree(source, target, dirs_exist_ok=True, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+
+
 def extensions() -> list:
     if os.environ.get("STEAKHOUSE_PURE") == "1":
         say("STEAKHOUSE_PURE=1: pure Python, nothing compiled")
@@ -104,4 +138,4 @@ def extensions() -> list:
 
 
 SOURCES = compiled_sources()
-setup(ext_modules=extensions(), cmdclass={"build_ext": NativeBuild})
+setup(ext_modules=extensions(), cmdclass={"build_ext": NativeBuild, "build_py": BuildWithData})

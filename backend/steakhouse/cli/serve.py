@@ -32,7 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--data-dir", type=Path, default=None, help="data folder (default ./data)")
     parser.add_argument(
-        "--studies-dir", type=Path, default=None, help="study TOML files to load (default the repo's studies/)"
+        "--studies-dir", type=Path, default=None, help="study configs to load instead of the shipped ones"
+    )
+    parser.add_argument(
+        "--layouts-dir", type=Path, default=None, help="a folder of your own layouts, added to the shipped ones"
     )
     parser.add_argument(
         "--instance-id",
@@ -65,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         "database_url": args.database_url,
         "data_dir": args.data_dir,
         "studies_dir": args.studies_dir,
+        "layouts_dir": args.layouts_dir,
         "tick_hz": args.tick_hz,
         "instance_id": args.instance_id,
     }

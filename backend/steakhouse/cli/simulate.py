@@ -83,11 +83,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_scheduler_option(p)
     add_human_options(p)
+    p.add_argument(
+        "--layouts-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="a folder of your own layouts, added to the shipped ones (also STEAKHOUSE_LAYOUTS_DIR)",
+    )
     p.set_defaults(func=run)
 
 
-def resolve_layouts(specs: list[str]) -> list[Layout]:
-    """Names, paths and 'all', in the order given, each layout once."""
+def resolve_layouts(specs: list[str], layouts_dir: Path | None = None) -> list[Layout]:
+    """Names, paths and 'all', in the order given, each layout once (`layouts_dir`: a lab's
+    own, added to the shipped layouts)."""
     from steakhouse.domain.layout import resolve_layout, sim_set
 
     out: dict[str, Layout] = {}
@@ -95,7 +103,7 @@ def resolve_layouts(specs: list[str]) -> list[Layout]:
         path = Path(spec)
         if (path.suffix in (".toml", ".layout") or "/" in spec) and not path.is_file():
             raise KeyError(f"no such layout file: {spec}")
-        for layout in sim_set() if spec == "all" else [resolve_layout(spec)]:
+        for layout in sim_set(layouts_dir) if spec == "all" else [resolve_layout(spec, layouts_dir)]:
             out.setdefault(layout.name, layout)
     return list(out.values())
 
@@ -111,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     from steakhouse.sim.runner import format_table, make_config, run_many, summarise
 
     try:
-        layouts = resolve_layouts(args.layout)
+        layouts = resolve_layouts(args.layout, args.layouts_dir)
         if args.planner not in planner_names():
             return _error(f"unknown planner {args.planner!r}; known: {', '.join(planner_names())}")
         config = make_config(

@@ -18,7 +18,7 @@ from typing import Any
 from steakhouse.domain import tiles
 from steakhouse.domain.kitchen_gen import FAMILY as GENERATED_FAMILY
 from steakhouse.domain.kitchen_gen import generate_grid, generated_name
-from steakhouse.repo import LAYOUTS_DIR
+from steakhouse.repo import layout_dirs
 
 Pos = tuple[int, int]  # (x, y): x = column, y = row, y grows downward
 
@@ -291,15 +291,23 @@ def overcooked_fields(text: str, source: str) -> tuple[dict[str, Any], dict[str,
 
 
 def available_layouts(directory: Path | None = None) -> dict[str, Layout]:
-    """Every valid layout in the folder, by name (invalid files raise: a study must not start)."""
-    directory = directory or LAYOUTS_DIR
+    """Every valid layout by name: the shipped ones, then a lab's own from STEAKHOUSE_LAYOUTS_DIR
+    and `directory` (repo.layout_dirs). Invalid files raise (a study must not start), and so
+    does a name given twice."""
+    try:
+        folders = layout_dirs(directory)
+    except FileNotFoundError as exc:
+        raise LayoutError([LayoutProblem(str(directory or ""), str(exc))]) from None
     found: dict[str, Layout] = {}
+    where: dict[str, Path] = {}
     # Overcooked-AI .layout files count too, so a study can name one by its file's stem.
-    for path in sorted(p for p in directory.glob("*") if p.suffix in LAYOUT_SUFFIXES):
-        layout = load_layout(path)
-        if layout.name in found:
-            raise LayoutError([LayoutProblem(str(path), f"duplicate layout name {layout.name!r}")])
-        found[layout.name] = layout
+    for folder in folders:
+        for path in sorted(p for p in folder.glob("*") if p.suffix in LAYOUT_SUFFIXES):
+            layout = load_layout(path)
+            if layout.name in found:
+                message = f"duplicate layout name {layout.name!r} (also in {where[layout.name]})"
+                raise LayoutError([LayoutProblem(str(path), message)])
+            found[layout.name], where[layout.name] = layout, path
     return found
 
 

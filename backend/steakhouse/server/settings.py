@@ -3,10 +3,10 @@
 STEAKHOUSE_DATABASE_URL   SQLAlchemy URL; default SQLite at <data dir>/steakhouse.db
 STEAKHOUSE_DATA_DIR       data folder (default ./data)
 STEAKHOUSE_ADMIN_TOKEN    admin bearer token; unset: one is generated at first start
-STEAKHOUSE_STUDIES_DIR    study configs loaded at startup (default: the repo's studies/)
-STEAKHOUSE_LAYOUTS_DIR    layouts (default: the repo's layouts/)
-STEAKHOUSE_FRONTEND_DIR   browser pages served at /static (default: the repo's frontend/)
-STEAKHOUSE_MIGRATIONS_DIR Alembic scripts (default: the repo's migrations/)
+STEAKHOUSE_STUDIES_DIR    study configs loaded at startup, instead of the shipped studies (repo.py)
+STEAKHOUSE_LAYOUTS_DIR    a lab's own layouts, added to the shipped ones (repo.layout_dirs)
+STEAKHOUSE_FRONTEND_DIR   browser pages served at /static (default: the shipped frontend)
+STEAKHOUSE_MIGRATIONS_DIR Alembic scripts (default: the shipped migrations)
 STEAKHOUSE_TICK_HZ        overrides every study's tick rate (demos, bots, tests)
 STEAKHOUSE_INSTANCE_ID    this instance's name among several on one PostgreSQL (default host:port)
 STEAKHOUSE_BODY_LIMIT_BYTES    request body limit of every route but the study upload (16 KiB)
@@ -24,7 +24,7 @@ from pathlib import Path
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from steakhouse.repo import FRONTEND_DIR, LAYOUTS_DIR, MIGRATIONS_DIR, STUDIES_DIR
+from steakhouse.repo import FRONTEND_DIR, MIGRATIONS_DIR, STUDIES_DIR
 from steakhouse.store.db import sqlite_url_for
 
 
@@ -35,7 +35,7 @@ class Settings(BaseSettings):
     database_url: str | None = None
     admin_token: SecretStr | None = None
     studies_dir: Path = STUDIES_DIR
-    layouts_dir: Path = LAYOUTS_DIR
+    layouts_dir: Path | None = None  # added to the shipped layouts
     frontend_dir: Path = FRONTEND_DIR
     migrations_dir: Path = MIGRATIONS_DIR
     tick_hz: float | None = Field(default=None, gt=0, le=60)
