@@ -41,6 +41,7 @@ nav:
       - Running the platform: guide/running.md
       - First person and VR: guide/first-person.md
       - Simulation and experiments: guide/simulation.md
+      - Sweeps beyond one machine: beyond-one-machine.md
       - How the robot plans: guide/planner.md
       - Environments for training agents: environments.md
       - Layouts and Overcooked-AI files: layouts.md

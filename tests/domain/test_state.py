@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from steakhouse.domain.layout import available_layouts
 from steakhouse.domain.rules import step
 from steakhouse.domain.seeding import STREAMS, make_rng
-from steakhouse.domain.state import ACTIONS, Action, WorldState, initial_state
+from steakhouse.domain.state import ACTIONS, Action, WorldState, initial_state, state_digest, state_json
 
 LAYOUTS = available_layouts()
 
@@ -43,6 +43,30 @@ def test_states_round_trip_json_and_hash_stably(name: str, seed: int, n: int) ->
     again = WorldState.from_dict(json.loads(json.dumps(s.to_dict())))
     assert again == s and hash(again) == hash(s)
     assert isinstance(again.agents[0].pos, tuple) and all(isinstance(p, tuple) for p, _ in again.counters)
+    assert state_json(s) == json.dumps(s.to_dict(), sort_keys=True)
+
+
+def test_the_digest_text_is_json_dumps_sorted_on_every_state_of_whole_episodes() -> None:
+    # Every station state, held item and counter object the greedy pair goes through (orders
+    # finished on every sim layout), plus the generic encoder's view of the same states.
+    import hashlib
+
+    from steakhouse.agents.context import kitchen
+    from steakhouse.agents.registry import make_policy
+    from steakhouse.domain.layout import sim_set
+    from steakhouse.sim.episode import run_episode
+
+    seen = 0
+    for layout in sim_set():
+        k = kitchen(layout)
+        result = run_episode(k, make_policy("greedy", k, {}), 0, record=True)
+        for row in result.trajectory or []:
+            s = WorldState.from_dict(row["state"])
+            reference = json.dumps(s.to_dict(), sort_keys=True)
+            assert state_json(s) == reference
+            assert state_digest(s) == hashlib.sha256(reference.encode()).hexdigest() == row["digest"]
+            seen += bool(s.counters) and any(v is not None for v in s.grills + s.boards + s.sinks)
+    assert seen > 0
 
 
 def test_make_rng_is_a_pure_function_of_seed_stream_and_tick() -> None:

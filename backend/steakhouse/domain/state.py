@@ -224,8 +224,46 @@ def initial_state(layout: Layout) -> WorldState:
 
 
 def state_digest(state: WorldState) -> str:
-    """A stable hash of a state (Python's hash() is salted per process): the per-tick digest."""
-    return hashlib.sha256(json.dumps(state.to_dict(), sort_keys=True).encode()).hexdigest()
+    """A stable hash of a state (Python's hash() is salted per process): the per-tick digest,
+    SHA-256 of `json.dumps(state.to_dict(), sort_keys=True)`."""
+    return hashlib.sha256(state_json(state).encode()).hexdigest()
+
+
+def state_json(state: WorldState) -> str:
+    """`json.dumps(state.to_dict(), sort_keys=True)`, character for character, written out: the
+    digest is taken every tick (simulation and server alike), and the generic encoder (building
+    the dict, sorting its keys) took ~5x longer than the state's fixed shape needs.
+    tests/domain/test_state.py compares the two on every state of whole episodes."""
+    human, robot = state.agents
+    counters = ", ".join(f"[[{p[0]}, {p[1]}], {_json_text(o)}]" for p, o in state.counters)
+    return (
+        f'{{"agents": [{_agent_json(human)}, {_agent_json(robot)}], "boards": {_json_ints(state.boards)}, '
+        f'"counters": [{counters}], "delivered": {state.delivered}, "grills": {_json_ints(state.grills)}, '
+        f'"orders": {state.orders}, "sinks": {_json_ints(state.sinks)}, "tick": {state.tick}}}'
+    )
+
+
+def _agent_json(a: AgentState) -> str:
+    return (
+        f'{{"facing": [{a.facing[0]}, {a.facing[1]}], "holding": {_json_text(a.holding)}, '
+        f'"pos": [{a.pos[0]}, {a.pos[1]}]}}'
+    )
+
+
+def _json_ints(values: tuple[int | None, ...]) -> str:
+    return "[" + ", ".join("null" if v is None else str(int(v)) for v in values) + "]"
+
+
+_TEXTS: dict[str, str] = {}  # item name -> its JSON (a handful of names, escaped as json does)
+
+
+def _json_text(text: str | None) -> str:
+    if text is None:
+        return "null"
+    found = _TEXTS.get(text)
+    if found is None:
+        found = _TEXTS[text] = json.dumps(text)
+    return found
 
 
 def chain_digest(digests: Iterable[str]) -> str:

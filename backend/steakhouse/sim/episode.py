@@ -16,8 +16,8 @@ import numpy as np
 from steakhouse.agents.base import Budget, RobotPolicy
 from steakhouse.agents.context import Kitchen
 from steakhouse.agents.humans import GREEDY, HumanSpec
-from steakhouse.domain.seeding import make_rng
 from steakhouse.domain.state import chain_digest, initial_state
+from steakhouse.sim.lazy_rng import lazy_rng
 from steakhouse.sim.measures import trial_measures
 from steakhouse.sim.tick import advance
 
@@ -101,9 +101,11 @@ def run_episode(
     times: list[float] = []
     budget = Budget(seconds=budget_seconds, clock=clock) if budget_seconds else None
     while not state.done and state.tick < horizon:
-        h_action, mind = person.act(mind, state, make_rng(seed, "human", state.tick))
+        # lazy_rng: make_rng's very generator, built only if drawn from (most human moves and
+        # many robot decisions draw nothing, and building one costs more than a greedy tick).
+        h_action, mind = person.act(mind, state, lazy_rng(seed, "human", state.tick))
         t0 = clock() if clock else 0.0
-        decision = robot.decide(state, memory, events, make_rng(seed, "robot", state.tick), budget)
+        decision = robot.decide(state, memory, events, lazy_rng(seed, "robot", state.tick), budget)
         if clock:
             times.append((clock() - t0) * 1000.0)
         memory = decision.memory
