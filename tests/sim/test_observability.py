@@ -3,13 +3,25 @@ study end to end (three kitchens, short episodes) through the CLI's JSON."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from steakhouse.analysis.regression_plot import write_observability_plot
 from steakhouse.cli.main import main
 from steakhouse.domain.layout import generate_layout, resolve_layout
 from steakhouse.domain.state import FACINGS
 from steakhouse.perception.fov import FovConfig, fov_table
-from steakhouse.sim.observability import fit, observability, observability_study, station_tiles, tile_scores
+from steakhouse.sim.observability import (
+    fit,
+    format_study,
+    observability,
+    observability_study,
+    pose_scores,
+    seen_share,
+    station_tiles,
+    tile_scores,
+)
 
 
 def test_tile_score_is_the_share_of_facing_station_pairs_in_the_cone() -> None:
@@ -40,6 +52,19 @@ def test_visits_weight_the_tiles() -> None:
     assert observability(layout) == pytest.approx(np.mean(list(scores.values())))
 
 
+def test_seen_share_weights_the_poses_the_human_had() -> None:
+    layout = resolve_layout("u_shaped_3")
+    poses = pose_scores(layout)
+    up, down = ((5, 4), (0, -1)), ((5, 4), (0, 1))
+    assert poses[up] > poses[down]
+    assert seen_share(layout, {up: 1}) == pytest.approx(poses[up])
+    assert seen_share(layout, {up: 1, down: 3}) == pytest.approx((poses[up] + 3 * poses[down]) / 4)
+    # The tile's static score is its poses' mean.
+    assert tile_scores(layout)[(5, 4)] == pytest.approx(np.mean([poses[((5, 4), f)] for f in FACINGS]))
+    with pytest.raises(ValueError, match="no poses"):
+        seen_share(layout, {})
+
+
 def test_fit_recovers_a_known_line_and_its_interval_covers_it() -> None:
     rng = np.random.default_rng(3)
     x = np.linspace(0.2, 0.5, 40)
@@ -60,11 +85,19 @@ def test_study_pairs_by_seed_on_the_decided_kitchens() -> None:
     assert [k.generator_seed for k in study.kitchens] == [2000, 2001, 2002]
     assert [k.layout for k in study.kitchens] == [generate_layout(s).name for s in (2000, 2001, 2002)]
     for k in study.kitchens:
-        assert 0.0 < k.observability < 1.0 and 0.0 < k.observability_floor < 1.0
+        assert 0.0 < k.observability < 1.0 and 0.0 < k.observability_floor < 1.0 and 0.0 <= k.seen <= 1.0
         for m, adv in k.advantage.items():
             assert adv == pytest.approx(k.means["baseline"][m] - k.means["fov_aware"][m])
-    assert set(study.fits) == {"timesteps", "kb_gap_mean", "interruptions"}
+    assert set(study.fits) == set(study.fits_seen) == {"timesteps", "kb_gap_mean", "interruptions"}
     assert study.to_json()["episode_seeds"] == [0, 1]
+    assert "advantage ~ seen share" in format_study(study)
+
+
+def test_plot_writes_png_and_svg(tmp_path: Path) -> None:
+    study = observability_study(3, 1, horizon=10)
+    written = write_observability_plot(study, tmp_path / "obs")
+    assert [p.name for p in written] == ["obs.png", "obs.svg"]
+    assert written[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and b"<svg" in written[1].read_bytes()[:500]
 
 
 def test_cli_refusals(capsys: pytest.CaptureFixture[str]) -> None:

@@ -17,25 +17,31 @@ from steakhouse.sim.observability import Study, band
 
 
 def observability_figure(study: Study, measures: Sequence[str] | None = None) -> Figure:
-    """Advantage (baseline − fov_aware) against visit-weighted observability, per measure."""
+    """Advantage (baseline − fov_aware) against each score (rows), per measure (columns)."""
     names = list(measures or study.fits)
-    fig = Figure(figsize=(4.2 * len(names), 3.8), layout="constrained")
+    scores = (
+        ("observability (static, visit-weighted)", [k.observability for k in study.kitchens], study.fits),
+        ("seen share (human's tile and facing)", [k.seen for k in study.kitchens], study.fits_seen),
+    )
+    fig = Figure(figsize=(4.2 * len(names), 3.6 * len(scores)), layout="constrained")
     FigureCanvasAgg(fig)
-    x = np.array([k.observability for k in study.kitchens])
-    grid = np.linspace(x.min(), x.max(), 100)
-    for i, m in enumerate(names):
-        ax = fig.add_subplot(1, len(names), i + 1)
-        y = np.array([k.advantage[m] for k in study.kitchens])
-        mean, lo, hi = band(x, y, grid)
-        f = study.fits[m]
-        ax.axhline(0.0, color="0.6", lw=0.8)
-        ax.scatter(x, y, s=14, alpha=0.7, color="tab:blue", edgecolors="none")
-        ax.fill_between(grid, lo, hi, color="tab:orange", alpha=0.25, lw=0)
-        ax.plot(grid, mean, color="tab:orange", lw=1.6)
-        ax.set_title(f"{m}: slope {f.slope:+.2f}, p = {f.slope_p:.2g}", fontsize=10)
-        ax.set_xlabel("observability (visit-weighted)")
-        ax.set_ylabel(f"{m}: baseline − fov_aware")
-    fig.suptitle(f"FOV-aware advantage vs observability, {len(study.kitchens)} generated kitchens", fontsize=11)
+    for row, (label, xs, fits) in enumerate(scores):
+        x = np.asarray(xs, dtype=float)
+        grid = np.linspace(x.min(), x.max(), 100)
+        for i, m in enumerate(names):
+            ax = fig.add_subplot(len(scores), len(names), row * len(names) + i + 1)
+            y = np.array([k.advantage[m] for k in study.kitchens])
+            f = fits[m]
+            ax.axhline(0.0, color="0.6", lw=0.8)
+            ax.scatter(x, y, s=14, alpha=0.7, color="tab:blue", edgecolors="none")
+            if np.ptp(y) > 0:
+                mean, lo, hi = band(x, y, grid)
+                ax.fill_between(grid, lo, hi, color="tab:orange", alpha=0.25, lw=0, label="95 % band")
+                ax.plot(grid, mean, color="tab:orange", lw=1.6, label="OLS fit")
+            ax.set_title(f"{m}: slope {f.slope:+.2f}, p = {f.slope_p:.2g}", fontsize=10)
+            ax.set_xlabel(label)
+            ax.set_ylabel(f"{m}: baseline − fov_aware")
+    fig.suptitle(f"FOV-aware advantage against observability, {len(study.kitchens)} generated kitchens", fontsize=11)
     return fig
 
 

@@ -8,10 +8,15 @@ Per kitchen:
   120° cone (perception/fov.py's table, the one visibility function); averaged over the facings,
   then over tiles weighted by how many ticks the human stood on each tile in the kitchen's
   baseline episodes (where it actually works; the unweighted floor average is kept beside it);
+- beside it, the share the human actually had in view: the same share for each (tile, facing)
+  the human stood in, weighted by its ticks there in the baseline episodes. With an unlimited,
+  unoccluded 120° cone the static score is close to 1/3 in every kitchen (averaged over the four
+  facings a cone covers a third of the directions, whatever the walls), so most of the variation
+  between kitchens that the explanation is about lies in where the human looks while it works;
 - the FOV-aware advantage on each measure: baseline − fov_aware per episode seed (positive: the
   FOV-aware robot does better), averaged over the kitchen's seeds.
-Over kitchens, an ordinary least-squares fit advantage ~ observability gives the slope with its
-p value and 95 % interval. The paper's explanation predicts a negative slope: the more the human
+Over kitchens, an ordinary least-squares fit advantage ~ score (each score on its own) gives the
+slope with its p value and 95 % interval. The paper's explanation predicts a negative slope: the more the human
 sees anyway, the less there is to show it.
 
 Seeds, decided once before anything was measured: kitchens from generator seeds 2000, 2001, …
@@ -58,6 +63,23 @@ def tile_scores(layout: Layout, fov: FovConfig | None = None) -> dict[Pos, float
     }
 
 
+def pose_scores(layout: Layout, fov: FovConfig | None = None) -> dict[tuple[Pos, Pos], float]:
+    """Per (floor tile, facing): the share of station tiles in the cone."""
+    table = fov_table(layout, fov or FovConfig())
+    stations = station_tiles(layout)
+    return {
+        (p, f): sum(table.visible(p, f, s) for s in stations) / len(stations) for p in layout.floor for f in FACINGS
+    }
+
+
+def seen_share(layout: Layout, poses: Mapping[tuple[Pos, Pos], int], fov: FovConfig | None = None) -> float:
+    """The share of stations in view, weighted by the ticks the human spent in each (tile, facing)."""
+    if not poses:
+        raise ValueError("no poses to weight by")
+    scores = pose_scores(layout, fov)
+    return sum(scores[pf] * n for pf, n in poses.items()) / sum(poses.values())
+
+
 def observability(layout: Layout, visits: Mapping[Pos, int] | None = None, fov: FovConfig | None = None) -> float:
     """The static score, weighted by `visits` (ticks the human stood on each tile); uniform over
     the floor without visits."""
@@ -68,16 +90,19 @@ def observability(layout: Layout, visits: Mapping[Pos, int] | None = None, fov: 
     return sum(scores[p] * n for p, n in visits.items()) / total
 
 
+Pose = tuple[Pos, Pos]  # (tile, facing)
+
+
 def episode_visits(
     layout: Layout, config: RunConfig, seed: int, clock: object = None
-) -> tuple[EpisodeResult, dict[Pos, int]]:
-    """One recorded episode and the ticks the human stood on each tile (a worker's unit of work:
-    the trajectory is reduced to the counts before it leaves the worker)."""
+) -> tuple[EpisodeResult, dict[Pose, int]]:
+    """One recorded episode and the ticks the human spent in each (tile, facing) (a worker's unit
+    of work: the trajectory is reduced to the counts before it leaves the worker)."""
     result = run_one(layout, config, seed, record=True)
-    rows = result.trajectory or []
-    visits = Counter(tuple(row["state"]["agents"][0]["pos"]) for row in rows)
+    human = (row["state"]["agents"][0] for row in result.trajectory or [])
+    poses = Counter(((int(a["pos"][0]), int(a["pos"][1])), (int(a["facing"][0]), int(a["facing"][1]))) for a in human)
     result.trajectory = None
-    return result, {(int(p[0]), int(p[1])): n for p, n in visits.items()}
+    return result, dict(poses)
 
 
 @dataclass(frozen=True)
@@ -86,6 +111,7 @@ class KitchenPoint:
     generator_seed: int
     observability: float  # weighted by the human's visits in baseline episodes
     observability_floor: float  # unweighted over the floor
+    seen: float  # seen_share: weighted by the human's (tile, facing) in baseline episodes
     advantage: dict[str, float]  # measure -> mean over seeds of baseline - fov_aware
     means: dict[str, dict[str, float]]  # planner -> measure -> mean over seeds
 
@@ -95,6 +121,7 @@ class KitchenPoint:
             "generator_seed": self.generator_seed,
             "observability": self.observability,
             "observability_floor": self.observability_floor,
+            "seen_share": self.seen,
             "advantage": self.advantage,
             "means": self.means,
         }
@@ -158,7 +185,8 @@ def band(
 @dataclass(frozen=True)
 class Study:
     kitchens: list[KitchenPoint]
-    fits: dict[str, Fit]
+    fits: dict[str, Fit]  # advantage ~ observability (the static score)
+    fits_seen: dict[str, Fit]  # advantage ~ seen_share
     runs: int
 
     def to_json(self) -> dict[str, Any]:
@@ -166,6 +194,7 @@ class Study:
             "kitchen_seeds": [k.generator_seed for k in self.kitchens],
             "episode_seeds": list(range(self.runs)),
             "fits": {m: f.to_json() for m, f in self.fits.items()},
+            "fits_seen_share": {m: f.to_json() for m, f in self.fits_seen.items()},
             "kitchens": [k.to_json() for k in self.kitchens],
         }
 
@@ -205,9 +234,12 @@ def observability_study(
     for i, lay in enumerate(layouts):
         fov = fov_runs[i * runs : (i + 1) * runs]
         base = [r for r, _ in base_out[i * runs : (i + 1) * runs]]
-        visits: Counter[Pos] = Counter()
+        poses: Counter[Pose] = Counter()
         for _, v in base_out[i * runs : (i + 1) * runs]:
-            visits.update(v)
+            poses.update(v)
+        visits: Counter[Pos] = Counter()
+        for (pos, _), n in poses.items():
+            visits[pos] += n
         by_seed = {r.seed: r for r in base}
         adv = {
             m: float(np.mean([float(getattr(by_seed[f.seed], m)) - float(getattr(f, m)) for f in fov]))
@@ -219,6 +251,7 @@ def observability_study(
                 generator_seed=kitchen_seed0 + i,
                 observability=observability(lay, visits),
                 observability_floor=observability(lay),
+                seen=seen_share(lay, poses),
                 advantage=adv,
                 means={
                     "fov_aware": {m: _mean(fov, m) for m in MEASURES},
@@ -228,22 +261,15 @@ def observability_study(
         )
     x = [p.observability for p in points]
     fits = {m: fit(x, [p.advantage[m] for p in points], m) for m in MEASURES}
-    return Study(points, fits, runs)
+    x_seen = [p.seen for p in points]
+    fits_seen = {m: fit(x_seen, [p.advantage[m] for p in points], m) for m in MEASURES}
+    return Study(points, fits, fits_seen, runs)
 
 
-def format_study(study: Study) -> str:
-    obs = np.array([k.observability for k in study.kitchens])
-    lines = [
-        f"{len(study.kitchens)} generated kitchens (generator seeds {study.kitchens[0].generator_seed}–"
-        f"{study.kitchens[-1].generator_seed}), episode seeds 0–{study.runs - 1} each, both planners",
-        f"observability (visit-weighted): mean {obs.mean():.3f}, sd {obs.std(ddof=1):.3f}, "
-        f"range {obs.min():.3f}–{obs.max():.3f}",
-        "",
-        "advantage = baseline − fov_aware per seed, mean per kitchen (positive: FOV-aware better)",
-    ]
+def _fit_table(study: Study, fits: dict[str, Fit]) -> list[str]:
     header = ("measure", "mean advantage", "kitchens better/worse", "slope", "95% CI", "p", "R²")
     rows = []
-    for m, f in study.fits.items():
+    for m, f in fits.items():
         adv = np.array([k.advantage[m] for k in study.kitchens])
         rows.append(
             (
@@ -259,4 +285,30 @@ def format_study(study: Study) -> str:
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
     table = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
     table.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines + table)
+    return table
+
+
+def _describe(name: str, values: Sequence[float]) -> str:
+    v = np.asarray(values, dtype=float)
+    sd = v.std(ddof=1) if v.size > 1 else 0.0
+    return f"{name}: mean {v.mean():.3f}, sd {sd:.3f}, range {v.min():.3f}–{v.max():.3f}"
+
+
+def format_study(study: Study) -> str:
+    ks = study.kitchens
+    lines = [
+        f"{len(ks)} generated kitchens (generator seeds {ks[0].generator_seed}–{ks[-1].generator_seed}), "
+        f"episode seeds 0–{study.runs - 1} each, both planners",
+        _describe("observability (static, visit-weighted)", [k.observability for k in ks]),
+        _describe("observability (static, floor average)", [k.observability_floor for k in ks]),
+        _describe("seen share (the human's own tile and facing)", [k.seen for k in ks]),
+        "",
+        "advantage = baseline − fov_aware per seed, mean per kitchen (positive: FOV-aware better)",
+        "",
+        "advantage ~ observability (static, visit-weighted):",
+        *_fit_table(study, study.fits),
+        "",
+        "advantage ~ seen share:",
+        *_fit_table(study, study.fits_seen),
+    ]
+    return "\n".join(lines)
