@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 from steakhouse.domain.layout import Layout
 from steakhouse.domain.paths import PathTables, build_path_tables
@@ -18,6 +19,11 @@ class Kitchen:
     knowledge: KnowledgeModel
     fov: FovConfig
     kb_delay: int
+
+    def __reduce__(self) -> tuple[Any, tuple[Layout, FovConfig, int]]:
+        # Pickled (and deep-copied) as the call that builds it: another process builds its own
+        # tables instead of receiving them, and within one process the cached kitchen is shared.
+        return (kitchen, (self.layout, self.fov, self.kb_delay))
 
 
 DEFAULT_FOV = FovConfig()

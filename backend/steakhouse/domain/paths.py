@@ -38,6 +38,12 @@ class PathTables:
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows", self.dist.tolist())
 
+    def __reduce__(self) -> tuple[type[PathTables], tuple[Layout, tuple[Pos, ...], np.ndarray, dict[Pos, int]]]:
+        # Pickled (and deep-copied) by its constructor: compiled by mypyc (steakhouse/_native.py)
+        # a frozen class cannot be restored attribute by attribute; the derived rows are rebuilt
+        # and the memos start empty (they hold pure functions of their keys).
+        return (PathTables, (self.layout, self.targets, self.dist, self.index))
+
     def distance(self, agent: AgentState, target: Pos) -> int:
         x, y = agent.pos
         return self.rows[self.index[target]][y][x][FACING_INDEX[agent.facing]]

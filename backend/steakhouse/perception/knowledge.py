@@ -147,6 +147,11 @@ class KnowledgeModel:
         # human_model.subtask_options' answers for this model (it lives as long as the model).
         self.options_memo: dict[tuple, tuple[str, ...]] = {}
 
+    def __reduce__(self) -> tuple[type[KnowledgeModel], tuple[Layout, FovTable, int]]:
+        # Pickled (and deep-copied) by its constructor, as PathTables (domain/paths.py): the
+        # memos start empty.
+        return (KnowledgeModel, (self.layout, self.fov, self.delay))
+
     def statuses(self, state: WorldState) -> tuple[str, ...]:
         # world_status of every variable, in vars order (grills, boards, sinks by index, then the
         # robot), written out: the planners' rollouts ask this at every step.

@@ -113,6 +113,11 @@ class AbstractValuer:
             "pickup_clean_plate": r.pickup_clean_plate,
         }
 
+    def __reduce__(self) -> tuple[type[AbstractValuer], tuple[Kitchen, PlannerConfig]]:
+        # Pickled (and deep-copied) by its constructor (a class compiled by mypyc, see
+        # steakhouse/_native.py); the caches start empty: they hold pure functions of their keys.
+        return (AbstractValuer, (self.k, self.cfg))
+
     def value(self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None) -> float:
         key = _key(state, human_subtask, human_next)
         found = self.cache.get(key)

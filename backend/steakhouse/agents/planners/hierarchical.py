@@ -125,6 +125,12 @@ class HierarchicalPlanner:
         self._robot_var = len(self.kitchen.knowledge.vars) - 1
         self._steps: StepMemo = {}  # rollout steps, a pure function of their key (rollout.py)
 
+    def __reduce__(self) -> tuple[Any, tuple[Kitchen, PlannerConfig, bool, str]]:
+        # Pickled (and deep-copied) by its constructor: the memos are pure functions of their keys
+        # and start empty (the compiled rollout nodes in them do not pickle). The model's own
+        # kitchen rebuilds the same model kitchen.
+        return (_planner, (self.kitchen, self.cfg, self.fov_aware, self.name))
+
     # -- memory --------------------------------------------------------------------------------
     def initial_memory(self, state: WorldState) -> PlannerMemory:
         km = self.kitchen.knowledge
@@ -259,3 +265,8 @@ class HierarchicalPlanner:
             idx = [int(np.argmax(belief))]
         total = float(belief[idx].sum())
         return [(NAMES[i], float(belief[i]) / total) for i in idx]
+
+
+def _planner(kitchen: Kitchen, cfg: PlannerConfig, fov_aware: bool, name: str) -> HierarchicalPlanner:
+    """HierarchicalPlanner.__reduce__'s constructor (its keyword arguments by position)."""
+    return HierarchicalPlanner(kitchen, cfg, fov_aware=fov_aware, name=name)

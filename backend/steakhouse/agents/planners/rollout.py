@@ -33,6 +33,10 @@ class RolloutEnd:
         _set(self, "reward", reward)
         _set(self, "discount", discount)
 
+    def __reduce__(self) -> tuple[type[RolloutEnd], tuple[WorldState, KnowledgeBase, str, float, float]]:
+        # Pickled by its constructor (a frozen class compiled by mypyc, see steakhouse/_native.py).
+        return (RolloutEnd, (self.state, self.kb, self.subtask, self.reward, self.discount))
+
 
 def event_reward(cfg: PlannerConfig, events: tuple[Event, ...]) -> float:
     r, total = cfg.rewards, 0.0
