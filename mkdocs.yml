@@ -45,6 +45,7 @@ nav:
       - How the robot plans: guide/planner.md
       - Environments for training agents: environments.md
       - Layouts and Overcooked-AI files: layouts.md
+      - The participant's experience: participant-experience.md
   - Reference:
       - Command line: reference/cli.md
       - Study config: reference/study-config.md

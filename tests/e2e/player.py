@@ -9,6 +9,7 @@ pixel ratio, `flush()` to draw the current frame at once).
 from __future__ import annotations
 
 import base64
+import contextlib
 import io
 import json
 import time
@@ -82,6 +83,12 @@ def play_trial_by_clicking(page: Page, *, timeout_s: float = 180.0, during: Any 
     while game.count():
         if time.monotonic() > deadline:
             raise AssertionError(f"trial still running after {timeout_s}s; last frame {log.last_frame}")
+        # The ready step before the round, and the summary after it (where the study has them).
+        for step in ("round-ready", "round-summary-continue"):
+            control = page.get_by_test_id(step)
+            if control.count() and control.is_visible():
+                with contextlib.suppress(PlaywrightError):
+                    control.click(timeout=1000)
         frame = page.evaluate(FRAME_JS)
         if frame is None:
             page.wait_for_timeout(30)

@@ -17,6 +17,7 @@ from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.state import ACTIONS
 from steakhouse.domain.subtasks import available
 from steakhouse.perception.fov import FovConfig
+from steakhouse.perception.task_offer import offered
 from steakhouse.server.game.frames import station_object, station_state
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
 
@@ -51,7 +52,9 @@ def test_every_frame_shows_exactly_the_fov(layout: str, seed: int, degrees: floa
         # Nothing off-screen leaks: every position in the JSON text belongs to a shown tile,
         # the human, or a visible robot.
         assert {tuple(p) for p in _positions(frame)} <= shown | {tuple(frame["human"]["pos"])}
-        assert frame["subtasks"] == available(runner.state.human.holding)
+        # The buttons: startable with what the participant holds, filtered by their KB only.
+        assert frame["subtasks"] == offered(k.knowledge, runner.kb, runner.state.human.holding)
+        assert set(frame["subtasks"]) <= set(available(runner.state.human.holding))
         roll = rng.random()
         if roll < 0.15:
             runner.interrupt(ACTIONS[int(rng.integers(len(ACTIONS)))].label)

@@ -210,17 +210,23 @@ class ModelParticipant:
         while trial.end is None:
             try:
                 async with connect(self.ws_url(trial.trial_id), max_size=2**22, open_timeout=30) as ws:
+                    waiting = False  # on the ready step: the round has not started
                     async for raw in ws:
                         message = json.loads(raw)
                         kind = message.get("type")
-                        if kind == "frame":
+                        if kind == "round_ready":  # a model participant is ready at once
+                            waiting = True
+                            await ws.send(json.dumps({"type": "ready"}))
+                        elif kind == "round_start":
+                            waiting = False
+                        elif kind == "frame":
                             visible_total += len(message["visible"])
                             self._saw(trial, message)
                             choice = mind.on_frame(message)
                             if self.keep_frames:
                                 kb = mind.knowledge.kb.to_dict(mind.kitchen.knowledge.vars)
                                 self.kbs.setdefault(trial.trial_id, {})[message["tick"]] = kb
-                            if message["status"] != "running":
+                            if message["status"] != "running" or waiting:
                                 continue
                             if choice is not None:
                                 await ws.send(json.dumps(choice.message()))

@@ -9,6 +9,7 @@ Shape (see `studies/paper_2x2.toml` for a full example)::
     counterbalance = "latin_square"              # or "permutations"
     trials_per_condition, tick_hz, fov_degrees, kb_delay, horizon, time_limit_s,
     disconnect_grace_s, session_timeout_minutes
+    ready_timeout_s, round_summary               # the ready step and the end-of-round summary
     [practice]       layout, planner, horizon, time_limit_s, questionnaire
     view = "top_down" | "first_person", remember_seen   # the participant's view (one for all)
     [factors]        planner = [...], layout = [...], view = [...]   # the within-subject factors
@@ -164,6 +165,13 @@ class StudyConfig(_Strict):
     horizon: int | None = Field(default=None, ge=1, le=100_000)
     time_limit_s: float | None = Field(default=None, gt=0)
     disconnect_grace_s: float = Field(default=60.0, ge=0)
+    # The ready step before each round: the round's clock starts when the participant presses
+    # Start, or after this many seconds without them; 0 = no ready step (it starts on connect).
+    # Off unless the study sets it (the shipped studies do): a client that does not know the
+    # step (a script, an older bot) would otherwise sit out the time-out before every round.
+    ready_timeout_s: float = Field(default=0.0, ge=0, le=3600)
+    # The end-of-round summary ("3 of 4 orders delivered in 180 steps"); false goes straight on.
+    round_summary: bool = True
     # An unfinished session idle this long is abandoned: it stops holding a counterbalancing slot.
     session_timeout_minutes: float = Field(default=60.0, gt=0)
     practice: Practice | None = None

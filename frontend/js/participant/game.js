@@ -14,6 +14,10 @@ import { viewFactory } from "./views.js";
 const MOVE_CODES = { KeyW: "up", KeyA: "left", KeyS: "down", KeyD: "right" };
 const MOVE_KEYS = { ArrowUp: "up", ArrowDown: "down", ArrowLeft: "left", ArrowRight: "right" };
 const END_PAUSE_MS = 1200;
+// After a frame that says "done", how long to wait for the server's trial_end (with the summary).
+const END_WAIT_MS = 3000;
+// The round summary moves on by itself after this long (Continue goes at once).
+const SUMMARY_MS = 8000;
 
 /** Play one trial to its end; resolves when the participant should move on. */
 export async function playTrial(ctx, progress, trial) {
@@ -40,6 +44,8 @@ class Game {
     this.subtaskNames = [];
     this.finished = false;
     this.stalled = false;
+    this.waitingReady = false; // on the ready step: the round's clock has not started
+    this.endSummary = null; // trial_end's summary: the team's result for the round summary
     this.onKey = (e) => this.handleKey(e);
     // Leaving or reloading the page: say so at once, so the server pauses the trial before the
     // reloaded page connects. (Chromium closes a dying page's socket only after the next page
@@ -51,9 +57,7 @@ class Game {
   start() {
     this.buildDom();
     this.view = this.makeView(this.canvas, this.canvasWrap, { onMessage: (text) => this.showMessage(text) });
-    const measured = this.progress.trials.filter((t) => !t.practice);
-    const number = measured.findIndex((t) => t.trial_id === this.detail.trial_id) + 1;
-    this.title.textContent = this.detail.practice ? "Practice round" : `Round ${number} of ${measured.length}`;
+    this.title.textContent = roundTitle(this.progress, this.detail);
     this.exposeForTests();
     document.addEventListener("keydown", this.onKey);
     window.addEventListener("beforeunload", this.onLeave);
@@ -95,7 +99,8 @@ class Game {
     });
     this.reconnecting = h("div", { class: "overlay", testid: "reconnecting", role: "status", hidden: true }, "Reconnecting…");
     this.endOverlay = h("div", { class: "overlay end", role: "status", hidden: true }, "Round complete");
-    this.canvasWrap = h("div", { class: "canvas-wrap" }, this.canvas, this.reconnecting, this.endOverlay);
+    this.readyOverlay = h("div", { class: "overlay ready", hidden: true });
+    this.canvasWrap = h("div", { class: "canvas-wrap" }, this.canvas, this.reconnecting, this.endOverlay, this.readyOverlay);
     this.title = h("h1", { class: "round-title" });
     this.tickText = h("span", { class: "tick", testid: "game-tick" }, "");
     this.connText = h("span", { class: "conn", testid: "connection-state" }, "connecting");
@@ -105,6 +110,8 @@ class Game {
     this.subtaskText = h("p", { testid: "current-subtask" }, "none");
     this.buttons = h("div", { class: "subtasks", role: "group", "aria-label": "Tasks" });
     this.message = h("p", { class: "message", "aria-live": "polite" });
+    // A chosen task that turned out impossible on arrival: what the participant now sees there.
+    this.feedback = h("p", { class: "task-feedback", testid: "task-feedback", role: "status", hidden: true });
     this.touch = hasTouch();
     const panel = h(
       "aside",
@@ -116,6 +123,7 @@ class Game {
         h("div", { class: "stat" }, h("h2", {}, "You hold"), h("p", { class: "holding" }, this.holdingIcon, this.holdingText)),
         h("div", { class: "stat current-task" }, h("h2", {}, "Current task"), this.subtaskText),
       ),
+      this.feedback,
       h("h2", { class: "choose" }, "Choose a task"),
       this.buttons,
       this.touch ? touchControls((action, e) => this.tapMove(action, e)) : null,
@@ -152,7 +160,14 @@ class Game {
       case "frame":
         this.handleFrame(msg);
         break;
+      case "round_ready":
+        this.showReady(msg.timeout_s);
+        break;
+      case "round_start":
+        this.hideReady();
+        break;
       case "trial_end":
+        this.endSummary = msg.summary ?? null;
         this.finish();
         break;
       case "error":
@@ -187,12 +202,14 @@ class Game {
     }
     this.view.show(fromFrame(frame), Math.min(this.tickMs * 0.9, 450));
     this.updatePanel(frame);
+    if (fresh && frame.feedback) this.showFeedback(frame.feedback.message);
     if (fresh && this.pending && this.sentTick !== frame.tick) {
       const msg = this.pending;
       this.pending = null;
       this.sendInput(msg);
     }
-    if (frame.status === "done") setTimeout(() => this.finish(), 400);
+    // The server's trial_end follows (with the summary); close anyway if it does not come.
+    if (frame.status === "done") setTimeout(() => this.finish(), END_WAIT_MS);
   }
 
   updatePanel(frame) {
@@ -258,9 +275,61 @@ class Game {
     if (e.detail > 0) this.canvas.focus({ preventScroll: true });
   }
 
+  /** The ready step: what this round is, its controls, and Start (the server's clock waits). */
+  showReady(timeoutS) {
+    this.waitingReady = true;
+    const start = h("button", { class: "primary", testid: "round-ready", onclick: () => this.sendReady() }, "Start");
+    this.readyCountdown = h("p", { class: "muted countdown" });
+    const what = this.detail.practice
+      ? "A short practice round to try the controls. It is not scored."
+      : "Work with the robot to deliver all the orders. You only see what is in front of you.";
+    this.readyOverlay.replaceChildren(
+      h("h2", {}, roundTitle(this.progress, this.detail)),
+      h("p", { class: "ready-what" }, what),
+      h(
+        "p",
+        { class: "ready-keys" },
+        this.touch ? "Tap a task, or steer with the pad." : "Tasks: buttons or 1–9 · step: arrows/WASD · wait: Space · use: E",
+      ),
+      start,
+      this.readyCountdown,
+    );
+    this.readyOverlay.hidden = false;
+    this.readyDeadline = timeoutS > 0 ? performance.now() + timeoutS * 1000 : null;
+    this.tickCountdown();
+    clearInterval(this.countdownTimer);
+    this.countdownTimer = setInterval(() => this.tickCountdown(), 500);
+    start.focus();
+  }
+
+  tickCountdown() {
+    if (!this.readyDeadline) return;
+    const left = Math.max(0, Math.ceil((this.readyDeadline - performance.now()) / 1000));
+    this.readyCountdown.textContent = `The round starts by itself in ${left} s.`;
+  }
+
+  sendReady() {
+    if (!this.waitingReady || this.socket.state !== SocketState.OPEN) return;
+    if (this.socket.send({ type: "ready" })) {
+      for (const b of this.readyOverlay.querySelectorAll("button")) b.disabled = true;
+    }
+  }
+
+  hideReady() {
+    this.waitingReady = false;
+    clearInterval(this.countdownTimer);
+    this.readyOverlay.hidden = true;
+    this.readyOverlay.replaceChildren();
+    this.canvas.focus({ preventScroll: true });
+  }
+
   /** One input per tick: a second one in the same tick waits for the next frame (latest wins). */
   sendInput(msg) {
     if (this.finished) return;
+    if (this.waitingReady) {
+      this.showMessage("Press Start when you are ready.");
+      return;
+    }
     if (this.socket.state !== SocketState.OPEN || !this.lastFrame || this.stalled) {
       this.showMessage("Not connected: that input was not sent.");
       return;
@@ -277,6 +346,14 @@ class Game {
 
   handleKey(e) {
     if (this.finished || e.ctrlKey || e.metaKey || e.altKey) return;
+    if (this.waitingReady) {
+      // Enter or Space on the ready step is Start (the button has focus, so it clicks itself).
+      if ((e.key === "Enter" || e.key === " ") && !(e.target instanceof HTMLButtonElement)) {
+        e.preventDefault();
+        this.sendReady();
+      }
+      return;
+    }
     const onButton = e.target instanceof HTMLButtonElement;
     let action = MOVE_KEYS[e.key] ?? MOVE_CODES[e.code] ?? null;
     if (!action && e.key === " " && !onButton) action = "stay";
@@ -330,6 +407,15 @@ class Game {
     );
   }
 
+  showFeedback(text) {
+    this.feedback.textContent = text;
+    this.feedback.hidden = false;
+    clearTimeout(this.feedbackTimer);
+    this.feedbackTimer = setTimeout(() => {
+      this.feedback.hidden = true;
+    }, 4000);
+  }
+
   showMessage(text) {
     this.message.textContent = text;
     clearTimeout(this.messageTimer);
@@ -341,7 +427,10 @@ class Game {
   finish() {
     if (this.finished) return;
     this.finished = true;
+    this.waitingReady = false;
     clearInterval(this.watchdog);
+    clearInterval(this.countdownTimer);
+    this.readyOverlay.hidden = true;
     document.removeEventListener("keydown", this.onKey);
     window.removeEventListener("beforeunload", this.onLeave);
     window.removeEventListener("pagehide", this.onLeave);
@@ -349,10 +438,57 @@ class Game {
     this.reconnecting.hidden = true;
     this.endOverlay.hidden = false;
     for (const b of this.buttons.querySelectorAll("button")) b.disabled = true;
-    setTimeout(() => {
+    const leave = () => {
       this.view.destroy();
       document.body.classList.remove("in-game");
       this.done();
-    }, END_PAUSE_MS);
+    };
+    if (this.detail.round_summary && this.endSummary) {
+      this.showSummary(this.endSummary, leave);
+      return;
+    }
+    setTimeout(leave, END_PAUSE_MS);
   }
+
+  /** The end-of-round summary: the team's result (never anything about the robot's planner). */
+  showSummary(summary, leave) {
+    let gone = false;
+    const once = () => {
+      if (gone) return;
+      gone = true;
+      clearTimeout(timer);
+      leave();
+    };
+    const timer = setTimeout(once, SUMMARY_MS);
+    const next = h("button", { class: "primary", testid: "round-summary-continue", onclick: once }, "Continue");
+    this.endOverlay.replaceChildren(
+      h(
+        "div",
+        { class: "summary", testid: "round-summary", role: "status" },
+        h("h2", {}, `${roundTitle(this.progress, this.detail)}: done`),
+        h("p", {}, summaryText(summary)),
+        next,
+      ),
+    );
+    next.focus();
+  }
+}
+
+/** "Practice round" or "Round 2 of 4" (measured rounds only, as the header counts them). */
+function roundTitle(progress, detail) {
+  if (detail.practice) return "Practice round";
+  const measured = progress.trials.filter((t) => !t.practice);
+  const number = measured.findIndex((t) => t.trial_id === detail.trial_id) + 1;
+  return `Round ${number} of ${measured.length}`;
+}
+
+/** "3 of 4 orders delivered in 180 steps", from trial_end's summary. */
+export function summaryText(summary) {
+  const orders = summary.orders ?? 0;
+  const delivered = summary.delivered ?? 0;
+  const noun = orders === 1 ? "order" : "orders";
+  const steps = `${summary.timesteps} ${summary.timesteps === 1 ? "step" : "steps"}`;
+  if (summary.completed) return `All ${orders} ${noun} delivered in ${steps}.`;
+  const why = summary.reason === "time_limit" ? " (time is up)" : summary.reason === "horizon" ? " (out of steps)" : "";
+  return `${delivered} of ${orders} ${noun} delivered in ${steps}${why}.`;
 }

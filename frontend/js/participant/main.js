@@ -11,6 +11,7 @@ import { playTrial } from "./game.js";
 import { showInstructions, showTrialIntro } from "./instructions.js";
 import { showQuestionnaire } from "./questionnaire.js";
 
+const FINISHED = new Set(["done", "abandoned"]);
 const app = document.getElementById("app");
 const titleEl = document.getElementById("study-title");
 const progressEl = document.getElementById("progress-text");
@@ -20,12 +21,16 @@ function setHeader(progress) {
     titleEl.textContent = progress.study.title;
     document.title = progress.study.title;
   }
-  if (!progress) {
+  if (!progress || !progress.trials) {  // before entry: no rounds to count yet
     progressEl.textContent = "";
     return;
   }
-  const total = progress.trials_total;
-  progressEl.textContent = progress.next.step === "complete" ? "Finished" : `${progress.trials_done} of ${total} rounds done`;
+  // Measured rounds only, as the round cards count them ("Round 1 of 2"); practice says so itself.
+  const measured = progress.trials.filter((t) => !t.practice);
+  const done = measured.filter((t) => FINISHED.has(t.status)).length;
+  const practising = progress.next.step === "trial" && progress.trials.some((t) => t.practice && t.trial_id === progress.next.trial_id);
+  const text = practising ? `Practice · ${measured.length} ${measured.length === 1 ? "round" : "rounds"} to come` : `${done} of ${measured.length} rounds done`;
+  progressEl.textContent = progress.next.step === "complete" ? "Finished" : text;
 }
 
 /** Progress, waiting briefly if the server has not yet recorded the end of `finishedTrial`. */

@@ -52,8 +52,13 @@ export function paragraphs(text) {
     .map((p) => h("p", {}, p.replace(/\s*\n\s*/g, " ")));
 }
 
-/** Move keyboard focus to the first element matching `selector` inside root (for keyboard-only use). */
+/**
+ * Move keyboard focus to the first element matching `selector` inside root (for keyboard-only
+ * use). A page just mounted opens at its top: focusing a control low on a long page (the
+ * instructions' Start) must not scroll its heading and text out of view.
+ */
 export function focusFirst(root, selector = "button, input, textarea, select, [tabindex]") {
   const el = root.querySelector(selector);
-  if (el) el.focus();
+  if (el) el.focus({ preventScroll: true });
+  window.scrollTo(0, 0);
 }

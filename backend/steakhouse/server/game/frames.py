@@ -86,8 +86,14 @@ def participant_frame(
     human_action: str | None = None,
     ticks_left: int | None = None,
     time_left_s: float | None = None,
+    offered: list[str] | None = None,
+    feedback: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The masked frame for the participant's socket (docs/architecture.md frame contract).
+
+    `offered`: the subtasks for the buttons (perception/task_offer.py, from the participant's KB;
+    by what they hold when not given). `feedback`: on the frame of the tick a chosen task failed
+    on arrival, `{"subtask", "message"}` saying what the participant now sees there.
 
     `human_action` is the participant's own action of the step that led here (None before the
     first step): what they did is theirs to know, and a client that keeps its own KB needs it
@@ -108,13 +114,15 @@ def participant_frame(
         "visible": [tile_entry(layout, state, p) for p in shown],
         "orders_left": state.orders_left,
         "delivered": state.delivered,
-        "subtasks": available(state.human.holding),
+        "subtasks": available(state.human.holding) if offered is None else offered,
         "human_action": human_action,
     }
     if ticks_left is not None:
         frame["ticks_left"] = ticks_left
     if time_left_s is not None:
         frame["time_left_s"] = round(time_left_s, 1)
+    if feedback is not None:
+        frame["feedback"] = feedback
     return frame
 
 

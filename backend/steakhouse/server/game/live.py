@@ -55,6 +55,12 @@ class LiveTrial:
     deadline_misses: int = 0
     # The last tick's robot decision, for the admin live view's latency panel.
     last_decision: dict[str, Any] = field(default_factory=dict)
+    # The ready step: a trial never started waits for the participant's Start (or the study's
+    # time-out) before its clock runs; `ready_info` (how long, started by whom) goes on row 1.
+    awaiting_ready: bool = False
+    ready_since: float = 0.0
+    ready_timer: asyncio.Task[None] | None = None
+    ready_info: dict[str, Any] | None = None
 
     @property
     def trial_id(self) -> str:
@@ -94,6 +100,8 @@ class LiveTrial:
         robot = runner.robot_move(result, planner_ms=planner_ms, error=error)
         human = runner.human_move()
         extra: dict[str, Any] = {"elapsed_s": round(elapsed, 3)}
+        if self.ready_info is not None:
+            extra["ready"], self.ready_info = self.ready_info, None
         ended_pauses = self.pauses.take_unrecorded()
         if ended_pauses:
             extra["pauses"] = ended_pauses
@@ -148,6 +156,11 @@ class LiveTrial:
         if self.pending is not None:
             self.pending.future.cancel()
             self.pending = None
+
+    def ready_message(self) -> dict[str, Any]:
+        """`round_ready`: the round waits for the participant's `ready` (or the time-out)."""
+        left = self.runtime.ready_timeout_s - (time.monotonic() - self.ready_since)
+        return {"type": "round_ready", "timeout_s": round(max(0.0, left), 1)}
 
     # -- views and persistence -----------------------------------------------------------------
     def frame(self) -> dict[str, Any]:

@@ -26,6 +26,7 @@ import contextlib
 import gc
 import logging
 import sys
+import time
 
 from sqlalchemy.exc import DBAPIError
 from starlette.websockets import WebSocket
@@ -43,6 +44,7 @@ from steakhouse.server.game.live import LiveTrial
 from steakhouse.server.game.messages import (
     InterruptMessage,
     MessageError,
+    ReadyMessage,
     SubtaskMessage,
     error_message,
 )
@@ -94,6 +96,7 @@ class TrialManager:
         self._dormant: dict[str, asyncio.Task[None]] = {}  # grace timers of trials not in memory
         self._warming: asyncio.Task[None] | None = None
         self._sweeper: asyncio.Task[None] | None = None
+        self._tasks: set[asyncio.Task[None]] = set()  # rounds being started (kept from the GC)
         self.instance_id = self.settings.instance_id or default_instance_id(self.settings.port)
         # SQLite: `steakhouse serve` holds the file's instance lock, so this is the only one.
         self.only_instance = is_sqlite(self.settings.resolved_database_url)
@@ -202,13 +205,20 @@ class TrialManager:
                 if live is not None:
                     await self._detach(live, conn)
 
-    @staticmethod
-    def _participant_input(conn: Connection, live: LiveTrial | None) -> Handler:
+    def _participant_input(self, conn: Connection, live: LiveTrial | None) -> Handler:
         def handle(message: ClientMessage) -> None:
             if live is not None and live.conn is not conn:
                 raise MessageError("replaced", REPLACED)
             if live is None or live.over:
                 raise MessageError("trial_finished", "this trial is over")
+            if isinstance(message, ReadyMessage):
+                if live.awaiting_ready:
+                    task = asyncio.create_task(self._start_round(live, by="participant"))
+                    self._tasks.add(task)
+                    task.add_done_callback(self._tasks.discard)
+                return  # a second Start, or one after the time-out: the round already runs
+            if live.awaiting_ready and isinstance(message, SubtaskMessage | InterruptMessage):
+                raise MessageError("not_started", "the round starts when you press Start")
             if isinstance(message, SubtaskMessage):
                 live.runner.pick(message.name)
             elif isinstance(message, InterruptMessage):
@@ -237,7 +247,13 @@ class TrialManager:
             if dormant is not None:
                 dormant.cancel()
             self.trials.reconnected(live)
+            if live.awaiting_ready:  # first, so the client knows before the frame it must not act
+                conn.send(live.ready_message())
             conn.send(live.frame())
+            if live.awaiting_ready:
+                if live.ready_timer is None or live.ready_timer.done():
+                    live.ready_timer = asyncio.create_task(self._ready_timeout(live))
+                return live
             if live.status != RUNNING:
                 try:
                     await self.trials.resume(live)
@@ -247,11 +263,43 @@ class TrialManager:
                     raise
             return live
 
+    async def _start_round(self, live: LiveTrial, *, by: str) -> None:
+        """The ready step ends (the participant's Start, or the time-out): the clock starts."""
+        async with self._lock(live.trial_id):
+            if not live.awaiting_ready or live.conn is None:
+                return
+            live.awaiting_ready = False
+            if live.ready_timer is not None and live.ready_timer is not asyncio.current_task():
+                live.ready_timer.cancel()
+            live.ready_timer = None
+            live.ready_info = {"waited_s": round(time.monotonic() - live.ready_since, 3), "started_by": by}
+            live.conn.send({"type": "round_start", "started_by": by})
+            try:
+                await self.trials.resume(live)
+            except Exception as exc:  # the database failed: paused, as a failed resume on connect
+                log.warning("trial %s: starting the round failed: %s", live.trial_id, exc)
+                if live.conn is not None:
+                    live.conn.send(error_message("database_unavailable", DB_UNAVAILABLE))
+                    live.conn.close(CLOSE_RETRY, "database_unavailable")
+
+    async def _ready_timeout(self, live: LiveTrial) -> None:
+        left = live.runtime.ready_timeout_s - (time.monotonic() - live.ready_since)
+        await asyncio.sleep(max(0.0, left))
+        await self._start_round(live, by="timeout")
+
     async def _detach(self, live: LiveTrial, conn: Connection) -> None:
         async with self._lock(live.trial_id):
             if live.conn is not conn:
                 return  # replaced: the newer socket plays on
             live.conn = None
+            if live.awaiting_ready:
+                # Gone before Start: the round never began; nothing runs until a socket is back
+                # (the time-out counts on from the first connect), and a grace timer as for a pause.
+                if live.ready_timer is not None:
+                    live.ready_timer.cancel()
+                    live.ready_timer = None
+                self.trials.start_grace(live)
+                return
             await self.trials.disconnected(live)
 
     async def _load(self, runtime: TrialRuntime) -> LiveTrial:
@@ -294,6 +342,8 @@ class TrialManager:
             ) from None
         runner = TrialRunner(kitchen, seed=runtime.seed, max_ticks=runtime.horizon or kitchen.layout.horizon)
         live = LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED, lease=lease)
+        if status == trial_store.PENDING and runtime.ready_timeout_s > 0:
+            live.awaiting_ready, live.ready_since = True, time.monotonic()
         if status != trial_store.PENDING:
             try:
                 resumed = await asyncio.to_thread(self.storage.rebuild, runtime, runner)

@@ -3,6 +3,7 @@
     {"type": "subtask", "name": <subtask name>}
     {"type": "interrupt", "action": "up" | "down" | "left" | "right" | "stay" | "interact"}
     {"type": "ping"}
+    {"type": "ready"}      the participant pressed Start on the ready step (docs/websocket.md)
 
 `parse_client_message` turns raw text into one of the models or raises `MessageError` with a
 stable `code` the server sends back in an `error` message. Nothing here touches a trial.
@@ -21,7 +22,7 @@ from steakhouse.domain.subtasks import SUBTASK_NAMES
 # A real message is under 100 bytes; anything near this is garbage or an attack.
 MAX_MESSAGE_BYTES = 4096
 ACTION_LABELS: tuple[str, ...] = tuple(a.label for a in ACTIONS)
-MESSAGE_TYPES: tuple[str, ...] = ("subtask", "interrupt", "ping")
+MESSAGE_TYPES: tuple[str, ...] = ("subtask", "interrupt", "ping", "ready")
 
 
 class MessageError(Exception):
@@ -51,11 +52,16 @@ class PingMessage(_Message):
     type: Literal["ping"]
 
 
-ClientMessage = Annotated[SubtaskMessage | InterruptMessage | PingMessage, Field(discriminator="type")]
-_ADAPTER: TypeAdapter[SubtaskMessage | InterruptMessage | PingMessage] = TypeAdapter(ClientMessage)
+class ReadyMessage(_Message):
+    type: Literal["ready"]
 
 
-def parse_client_message(raw: str | bytes | None) -> SubtaskMessage | InterruptMessage | PingMessage:
+AnyMessage = SubtaskMessage | InterruptMessage | PingMessage | ReadyMessage
+ClientMessage = Annotated[AnyMessage, Field(discriminator="type")]
+_ADAPTER: TypeAdapter[AnyMessage] = TypeAdapter(ClientMessage)
+
+
+def parse_client_message(raw: str | bytes | None) -> AnyMessage:
     """Validate one websocket message; raises MessageError (code, message) when it is refused."""
     if raw is None or isinstance(raw, bytes):
         raise MessageError("malformed", "messages must be JSON text, not binary")

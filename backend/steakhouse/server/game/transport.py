@@ -19,15 +19,14 @@ from starlette.websockets import WebSocket
 
 from steakhouse.server.game.connection import Connection
 from steakhouse.server.game.messages import (
-    InterruptMessage,
+    AnyMessage,
     MessageError,
     PingMessage,
-    SubtaskMessage,
     error_message,
     parse_client_message,
 )
 
-ClientMessage = SubtaskMessage | InterruptMessage | PingMessage
+ClientMessage = AnyMessage
 Handler = Callable[[ClientMessage], None]
 
 _accepted = itertools.count(1)

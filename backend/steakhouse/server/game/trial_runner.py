@@ -29,6 +29,7 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.domain import subtasks
 from steakhouse.domain.rules import Event, event_from_dict, event_to_dict
 from steakhouse.domain.state import ROBOT, Action, WorldState, initial_state, state_digest
+from steakhouse.perception import task_offer
 from steakhouse.perception.fov import FovTable, fov_table
 from steakhouse.perception.knowledge import KnowledgeBase
 from steakhouse.server.game import memory_codec
@@ -104,6 +105,8 @@ class TrialRunner:
         self.robot_info: dict[str, Any] = {}
         self.end_reason: str | None = None
         self.memory_restored = True  # False after a resume that had to start a fresh memory
+        # (tick, {"subtask", "message"}): the participant's chosen task failed on arrival then.
+        self.feedback: tuple[int, dict[str, Any]] | None = None
 
     # -- participant input ---------------------------------------------------------------------
     def pick(self, name: str) -> None:
@@ -191,6 +194,9 @@ class TrialRunner:
         tick = advance(
             k, self.state, self.kb, (human.action, robot.action), human_subtask=human.subtask, interrupt=human.interrupt
         )
+        if tick.human_outcome == subtasks.Progress.FAILED.value and human.subtask is not None:
+            message = task_offer.failure_message(k.knowledge, tick.state, human.subtask)
+            self.feedback = (tick.state.tick, {"subtask": human.subtask, "message": message})
         if tick.human_outcome not in (None, subtasks.Progress.ACTIVE.value):
             self.subtask = None
         self.unfinished = self.subtask
@@ -228,6 +234,7 @@ class TrialRunner:
 
     # -- frames --------------------------------------------------------------------------------
     def frame(self, *, status: str, time_left_s: float | None = None) -> dict[str, Any]:
+        feedback = self.feedback[1] if self.feedback is not None and self.feedback[0] == self.state.tick else None
         return participant_frame(
             self.layout,
             self.fov,
@@ -237,6 +244,8 @@ class TrialRunner:
             human_action=None if self.last_human_action is None else self.last_human_action.label,
             ticks_left=max(0, self.max_ticks - self.state.tick),
             time_left_s=time_left_s,
+            offered=task_offer.offered(self.kitchen.knowledge, self.kb, self.state.human.holding),
+            feedback=feedback,
         )
 
     def admin_frame(self, *, trial_id: str, status: str, planner: str, extra: dict[str, Any]) -> dict[str, Any]:

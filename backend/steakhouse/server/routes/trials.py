@@ -54,6 +54,8 @@ def read_trial(
         horizon=runtime.horizon,
         time_limit_s=runtime.time_limit_s,
         questionnaire_items=[QuestionnaireItemPublic(**item.model_dump()) for item in items],
+        ready_timeout_s=runtime.ready_timeout_s,
+        round_summary=config.round_summary,
     )
 
 

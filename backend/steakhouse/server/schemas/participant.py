@@ -109,6 +109,9 @@ class TrialDetailPublic(TrialStatusPublic):
     horizon: int | None
     time_limit_s: float | None
     questionnaire_items: list[QuestionnaireItemPublic]
+    # The ready step's time-out (0: none, the round starts on connect) and the end-of-round summary.
+    ready_timeout_s: float = 0.0
+    round_summary: bool = True
 
 
 AnswerValue = int | str | None

@@ -39,6 +39,7 @@ class TrialRuntime:
     horizon: int | None
     time_limit_s: float | None
     disconnect_grace_s: float
+    ready_timeout_s: float = 0.0  # 0: no ready step
 
 
 def trial_runtime(session: Session, *, trial_id: str, tick_hz_override: float | None = None) -> TrialRuntime | None:
@@ -72,4 +73,5 @@ def runtime_for(trial: Trial, *, tick_hz_override: float | None = None) -> Trial
         horizon=horizon,
         time_limit_s=time_limit,
         disconnect_grace_s=config.disconnect_grace_s,
+        ready_timeout_s=config.ready_timeout_s,
     )
