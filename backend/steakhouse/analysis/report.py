@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -153,7 +154,10 @@ def dv_blocks(result: DvAnalysis, image: str | None) -> list[Block]:
     return blocks
 
 
-def document(analysis: Analysis, source: str, images: dict[str, str] | None = None) -> list[Block]:
+def document(
+    analysis: Analysis, source: str, images: dict[str, str] | None = None, preface: Sequence[Block] = ()
+) -> list[Block]:
+    """`preface`: blocks that come first (a pilot's quality statement)."""
     spec = analysis.spec
     options = [
         f"Source: {source}",
@@ -165,7 +169,7 @@ def document(analysis: Analysis, source: str, images: dict[str, str] | None = No
         "Incomplete subjects: " + ("dropped" if spec.drop_incomplete else "refused"),
         "Sphericity: Greenhouse–Geisser epsilon and corrected p reported for every effect.",
     ]
-    blocks: list[Block] = [Heading(1, "Repeated-measures ANOVA report"), Bullets(options)]
+    blocks: list[Block] = [*preface, Heading(1, "Repeated-measures ANOVA report"), Bullets(options)]
     for dv, result in analysis.results.items():
         blocks += dv_blocks(result, (images or {}).get(dv))
     return blocks
@@ -231,7 +235,7 @@ def render_html(blocks: list[Block], title: str) -> str:
     )
 
 
-def write_report(analysis: Analysis, out_dir: Path, source: str) -> ReportFiles:
+def write_report(analysis: Analysis, out_dir: Path, source: str, preface: Sequence[Block] = ()) -> ReportFiles:
     """report.md, report.html and one interaction PNG per DV, into `out_dir`."""
     out_dir.mkdir(parents=True, exist_ok=True)
     taken: set[str] = set()
@@ -241,7 +245,7 @@ def write_report(analysis: Analysis, out_dir: Path, source: str) -> ReportFiles:
         path = out_dir / name
         path.write_bytes(interaction_png(analysis.cells[dv]))
         images[dv] = path
-    blocks = document(analysis, source, names)
+    blocks = document(analysis, source, names, preface)
     markdown = out_dir / "report.md"
     markdown.write_text(render_markdown(blocks), encoding="utf-8")
     page = out_dir / "report.html"

@@ -82,7 +82,11 @@ class BotReport:
 class ModelParticipant:
     """`noise`: this participant's probability of a random or late pick (bots/mind.py);
     `kb_delay`: its acknowledgement delay (the study's, for a pilot). `keep_frames` keeps every
-    frame and the KB after it, per trial (for checks)."""
+    frame and the KB after it, per trial (for checks). `acknowledge`: after its answer to each
+    frame, a `{"type": "ping", "tick": N}` (a pilot server's simulated clock waits for it,
+    server/game/sim_clock.py). `entry_turn` = (wait, then set): enter the study only after the
+    first event is set, and set the second once entered (entries in participant order, so the
+    counterbalancing hands out the same orders on every run)."""
 
     def __init__(
         self,
@@ -95,6 +99,8 @@ class ModelParticipant:
         kb_delay: int = 3,
         keep_frames: bool = False,
         trial_timeout: float = 600.0,
+        acknowledge: bool = False,
+        entry_turn: tuple[asyncio.Event, asyncio.Event] | None = None,
     ) -> None:
         if seed < 0:
             raise ValueError(f"seed must be non-negative, got {seed}")
@@ -103,6 +109,7 @@ class ModelParticipant:
         self.seed, self.noise, self.kb_delay = seed, noise, kb_delay
         self.keep_frames = keep_frames
         self.trial_timeout = trial_timeout
+        self.acknowledge, self.entry_turn = acknowledge, entry_turn
         self.frames: dict[str, list[dict[str, Any]]] = {}  # trial id -> every frame (keep_frames)
         self.kbs: dict[str, dict[int, dict[str, str]]] = {}  # trial id -> tick -> KB (keep_frames)
         self.token: str | None = None
@@ -170,7 +177,13 @@ class ModelParticipant:
             return await self._request(http, report, "GET", url)
 
         ids = {"PROLIFIC_PID": self.name, "STUDY_ID": "steakhouse-bots", "SESSION_ID": f"{self.name}-session"}
-        entry = _json(await post(f"/api/studies/{self.study}/participants", json={"external_ids": ids}), 201)
+        if self.entry_turn is not None:
+            await self.entry_turn[0].wait()
+        try:
+            entry = _json(await post(f"/api/studies/{self.study}/participants", json={"external_ids": ids}), 201)
+        finally:
+            if self.entry_turn is not None:
+                self.entry_turn[1].set()  # the next participant's turn, whether this one got in or not
         pid, self.token = entry["participant_id"], entry["token"]
         report.participant_id = pid
         trials = {t["trial_id"]: t for t in entry["trials"]}
@@ -219,6 +232,9 @@ class ModelParticipant:
                             await ws.send(json.dumps({"type": "ready"}))
                         elif kind == "round_start":
                             waiting = False
+                            if self.acknowledge and trial.last_tick is not None:
+                                # The frame shown on the ready step is the one the first tick waits for.
+                                await ws.send(json.dumps({"type": "ping", "tick": trial.last_tick}))
                         elif kind == "frame":
                             visible_total += len(message["visible"])
                             self._saw(trial, message)
@@ -234,6 +250,8 @@ class ModelParticipant:
                                     trial.picks += 1
                                 else:
                                     trial.interrupts += 1
+                            if self.acknowledge:
+                                await ws.send(json.dumps({"type": "ping", "tick": message["tick"]}))
                         elif kind == "trial_end":
                             trial.end = message
                             break

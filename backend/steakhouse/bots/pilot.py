@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import secrets
 import socket
 import tempfile
@@ -28,7 +29,7 @@ import httpx
 import pandas as pd
 
 from steakhouse.analysis import Analysis, AnalysisSpec, run
-from steakhouse.analysis.report import ReportFiles, write_report
+from steakhouse.analysis.report import Block, Heading, Paragraph, ReportFiles, write_report
 from steakhouse.bots.participant import BotReport
 from steakhouse.bots.swarm import run_bots
 from steakhouse.server.services.analysis import mask_unfinished
@@ -49,11 +50,16 @@ class LocalServer:
 
 
 @contextlib.contextmanager
-def local_server(*, tick_hz: float, studies_dir: Path | None = None) -> Iterator[LocalServer]:
+def local_server(
+    *, tick_hz: float | None = None, studies_dir: Path | None = None, simulated_seed: int | None = None
+) -> Iterator[LocalServer]:
     """`steakhouse serve` in this process (a thread with its own event loop) on a temporary
-    SQLite database, on a free loopback port; stopped and deleted on exit."""
+    SQLite database, on a free loopback port; stopped and deleted on exit. `tick_hz` overrides
+    every study's rate (None: each study's own). `simulated_seed`: the server runs on the
+    simulated clock (server/game/sim_clock.py), its trial seeds drawn from this seed."""
     import uvicorn
 
+    from steakhouse.server.game.sim_clock import SimulatedClock
     from steakhouse.server.main import create_app
     from steakhouse.server.settings import Settings
     from steakhouse.server.state import prepare
@@ -70,7 +76,10 @@ def local_server(*, tick_hz: float, studies_dir: Path | None = None) -> Iterator
         if studies_dir is not None:
             options["studies_dir"] = studies_dir
         settings = Settings(**options)
-        app = create_app(settings, state=prepare(settings))
+        state = prepare(settings)
+        if simulated_seed is not None:
+            state = dataclasses.replace(state, sim_clock=SimulatedClock(simulated_seed))
+        app = create_app(settings, state=state)
         sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind(("127.0.0.1", 0))
@@ -100,6 +109,56 @@ def _wait_healthy(base: str, thread: threading.Thread, timeout: float = 60.0) ->
     raise PilotError(f"the in-process server did not answer /healthz within {timeout:.0f} s")
 
 
+# A pilot's result is an estimate only if the planner nearly always answered in time and the
+# team nearly always finished: otherwise it measures the machine (or the horizon), not the design.
+MAX_MISS_RATE = 0.01
+MIN_COMPLETION = 0.90
+
+
+@dataclass(frozen=True)
+class PilotQuality:
+    """How far a pilot's numbers can be trusted, stated at the top of every report."""
+
+    clock: str  # "simulated" (load-independent, sim_clock.py) or "wall"
+    deadline_miss_rate: float | None  # share of measured ticks the planner missed
+    completion_rate: float | None  # share of measured trials with every order delivered
+    measured_trials: int
+
+    @property
+    def problems(self) -> list[str]:
+        out = []
+        if self.deadline_miss_rate is None or self.deadline_miss_rate > MAX_MISS_RATE:
+            shown = "unknown" if self.deadline_miss_rate is None else f"{100 * self.deadline_miss_rate:.2f} %"
+            out.append(f"planner deadline misses {shown} (more than {100 * MAX_MISS_RATE:.0f} %)")
+        if self.completion_rate is None or self.completion_rate < MIN_COMPLETION:
+            shown = "unknown" if self.completion_rate is None else f"{100 * self.completion_rate:.1f} %"
+            out.append(f"trials completed {shown} (under {100 * MIN_COMPLETION:.0f} %)")
+        return out
+
+    @property
+    def estimate(self) -> bool:
+        return not self.problems
+
+    def headline(self) -> str:
+        miss = "unknown" if self.deadline_miss_rate is None else f"{100 * self.deadline_miss_rate:.2f} %"
+        done = "unknown" if self.completion_rate is None else f"{100 * self.completion_rate:.1f} %"
+        head = f"Deadline misses {miss} of measured ticks; trials completed {done} of {self.measured_trials}"
+        head += f" ({self.clock} clock)."
+        if self.estimate:
+            return head + " The numbers below are an estimate under the model participants."
+        return head + " NOT AN ESTIMATE: " + "; ".join(self.problems) + ". The numbers below describe this run only."
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return {
+            "clock": self.clock,
+            "deadline_miss_rate": self.deadline_miss_rate,
+            "completion_rate": self.completion_rate,
+            "measured_trials": self.measured_trials,
+            "estimate": self.estimate,
+            "problems": self.problems,
+        }
+
+
 @dataclass(frozen=True)
 class PilotResult:
     study: str
@@ -110,15 +169,26 @@ class PilotResult:
     analysis: Analysis
     out: Path
     files: ReportFiles
-    deadline_miss_rate: float | None  # share of the pilot's measured ticks the planner missed
+    quality: PilotQuality
+    human: dict[str, Any] = dataclasses.field(default_factory=dict)  # the model participants used
 
     @property
     def ok(self) -> int:
         return sum(r.ok for r in self.reports)
 
+    @property
+    def deadline_miss_rate(self) -> float | None:
+        return self.quality.deadline_miss_rate
+
     def to_json_dict(self) -> dict[str, Any]:
-        """The `analyze --json` contract plus `n` and `seed` (docs/architecture.md)."""
-        return {**self.analysis.to_json_dict(), "n": self.n, "seed": self.seed}
+        """`quality` first, then the `analyze --json` contract plus `n` and `seed` (docs/architecture.md)."""
+        return {
+            "quality": self.quality.to_json_dict(),
+            "human": self.human,
+            **self.analysis.to_json_dict(),
+            "n": self.n,
+            "seed": self.seed,
+        }
 
 
 def download_exports(base_url: str, admin_token: str, study: str, out: Path) -> None:
@@ -144,15 +214,26 @@ def pilot_frame(trials_csv: Path, prefix: str, dvs: tuple[str, ...]) -> tuple[pd
     frame = frame[frame[EXTERNAL_ID].fillna("").str.startswith(f"{prefix}-")].copy()
     if frame.empty:
         raise PilotError(f"no trials of this pilot ({prefix}-*) in {trials_csv}")
+    # In participant and trial order, whatever order the export has: sums then add up in the
+    # same order on every run, to the last bit.
+    order = pd.to_numeric(frame["position"], errors="coerce")
+    frame = frame.assign(_order=order).sort_values([EXTERNAL_ID, "_order"], kind="stable").drop(columns="_order")
     notes = [f"Simulated pilot: model participants {prefix}-0 … (bots/mind.py), not people."]
     return frame, [*notes, *mask_unfinished(frame, list(dvs))]
 
 
-def _miss_rate(frame: pd.DataFrame) -> float | None:
+def pilot_quality(frame: pd.DataFrame, clock: str) -> PilotQuality:
+    """Deadline misses and completion over this pilot's measured trials (trials.csv rows)."""
     measured = frame[frame["practice"].str.lower() != "true"]
     ticks = pd.to_numeric(measured.get("timesteps"), errors="coerce").sum()
     misses = pd.to_numeric(measured.get("deadline_misses"), errors="coerce").sum()
-    return float(misses / ticks) if ticks else None
+    completed = measured.get("completed", pd.Series(dtype=str)).fillna("").str.lower() == "true"
+    return PilotQuality(
+        clock=clock,
+        deadline_miss_rate=float(misses / ticks) if ticks else None,
+        completion_rate=float(completed.mean()) if len(measured) else None,
+        measured_trials=len(measured),
+    )
 
 
 def run_pilot(
@@ -169,8 +250,13 @@ def run_pilot(
     kb_delay: int = 3,
     concurrency: int | None = None,
     on_done: Callable[[BotReport], None] | None = None,
+    simulated_clock: bool = False,
+    prefix: str | None = None,
 ) -> PilotResult:
-    prefix = f"pilot-{seed}-{secrets.token_hex(3)}"
+    """`simulated_clock`: the server runs on it (local_server(simulated_seed=...)): the
+    participants acknowledge every frame and enter in order. `prefix` of the recruitment ids
+    (default pilot-SEED-random, so pilots against one server do not meet)."""
+    prefix = prefix or f"pilot-{seed}-{secrets.token_hex(3)}"
     reports = asyncio.run(
         run_bots(
             base_url,
@@ -182,13 +268,30 @@ def run_pilot(
             prefix=prefix,
             concurrency=concurrency,
             on_done=on_done,
+            simulated_clock=simulated_clock,
         )
     )
     download_exports(base_url, admin_token, study, out)
     frame, notes = pilot_frame(out / "trials.csv", prefix, dvs)
-    spec = AnalysisSpec(dvs=list(dvs), within=list(within), drop_incomplete=True)
+    quality = pilot_quality(frame, "simulated" if simulated_clock else "wall")
+    human = {"model": "greedy", "noise_mean": noise, "kb_delay": kb_delay}
+    # Subjects by recruitment id (the pilot's own, pilot-SEED-i), not the server's random
+    # participant ids: the same participants in the same order on every run.
+    spec = AnalysisSpec(dvs=list(dvs), within=list(within), subject=EXTERNAL_ID, drop_incomplete=True)
     analysis = run(frame, spec)
+    notes = [quality.headline(), *notes]
     results = {dv: r.model_copy(update={"notes": [*notes, *r.notes]}) for dv, r in analysis.results.items()}
     analysis = Analysis(spec=analysis.spec, results=results, cells=analysis.cells)
-    files = write_report(analysis, out, f"simulated pilot of {study} (n = {n}, seed {seed})")
-    return PilotResult(study, n, seed, prefix, reports, analysis, out, files, _miss_rate(frame))
+    title = f"simulated pilot of {study} (n = {n}, seed {seed})"
+    files = write_report(analysis, out, title, preface=quality_blocks(quality, human))
+    return PilotResult(study, n, seed, prefix, reports, analysis, out, files, quality, human)
+
+
+def quality_blocks(quality: PilotQuality, human: dict[str, Any]) -> list[Block]:
+    """The top of report.md: can these numbers be trusted, and who played."""
+    who = ", ".join(f"{k} {v}" for k, v in human.items())
+    return [
+        Heading(1, "Simulated pilot" + ("" if quality.estimate else ": not an estimate")),
+        Paragraph(quality.headline()),
+        Paragraph(f"Model participants: {who}."),
+    ]

@@ -31,14 +31,19 @@ async def run_bots(
     stagger_s: float = 0.05,
     concurrency: int | None = None,
     on_done: Callable[[BotReport], None] | None = None,
+    simulated_clock: bool = False,
 ) -> list[BotReport]:
     """Run `n` participants (seeds seed … seed+n-1), at most `concurrency` at once (default all),
     started `stagger_s` apart; one report each, in participant order. `on_done` is called as
-    each finishes."""
+    each finishes. `simulated_clock` (a pilot's own server, server/game/sim_clock.py): every
+    frame is acknowledged and participants enter one after another in order, so the run does not
+    depend on how the machine schedules them."""
     if n < 1:
         raise ValueError(f"need at least one participant, got {n}")
     prefix = prefix or f"bot-{secrets.token_hex(3)}"
     gate = asyncio.Semaphore(concurrency or n)
+    turns = [asyncio.Event() for _ in range(n + 1)]
+    turns[0].set()
 
     async def one(i: int) -> BotReport:
         async with gate:
@@ -50,6 +55,8 @@ async def run_bots(
                 seed=seed + i,
                 noise=participant_noise(seed + i, noise),
                 kb_delay=kb_delay,
+                acknowledge=simulated_clock,
+                entry_turn=(turns[i], turns[i + 1]) if simulated_clock else None,
             )
             report = await bot.run()
         if on_done is not None:

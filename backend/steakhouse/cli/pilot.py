@@ -3,15 +3,20 @@
 N model participants (bots/mind.py) play the study through a real server, then the export is
 written under DIR and the study's repeated-measures ANOVA (its DVs by planner × layout) is
 reported as `analyze --report` does: report.md, report.html and the plots in DIR, the Markdown
-on stdout (or, with --json, the `analyze` JSON plus `n` and `seed`). Without --base a server is
-started in this process on a temporary SQLite database, at --tick-hz (default 10: fast, yet
-slow enough for the planner to answer within a tick on a loaded 2-core machine; the deadline
-miss rate is printed so a rate that cut the planner short shows). With --base the admin token
-comes from --admin-token or STEAKHOUSE_ADMIN_TOKEN, and the analysis keeps only this pilot's
-participants.
+on stdout (or, with --json, the `analyze` JSON plus `n`, `seed` and `quality`). Every report
+starts with the planner's deadline misses and the share of trials completed, and says "not an
+estimate" when misses exceed 1 % or completion is under 90 %.
 
-`--seed` seeds the participants' choices and traits; trial seeds are drawn by the server, so
-two pilots with one seed are alike in their participants, not identical tick for tick.
+Without --base a server is started in this process on a temporary SQLite database, on the
+simulated clock (server/game/sim_clock.py): a tick waits for the planner's decision and for
+every participant's answer, and trial seeds come from --seed, so the same --seed gives the same
+trials and the same analysed numbers on a loaded and on an idle machine. `--wall-clock` runs
+that server on the wall clock instead, at --tick-hz (default 10), as a real study runs: then
+the result depends on the machine's load, and the deadline misses show by how much. With
+--base (a running server, always on the wall clock) the admin token comes from --admin-token or
+STEAKHOUSE_ADMIN_TOKEN, the analysis keeps only this pilot's participants, and trial seeds are
+the server's own (random).
+
 Exit codes: 0 analysed; 1 the pilot could not run or be analysed; 2 bad usage.
 """
 
@@ -43,7 +48,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--json", action="store_true", help="the analyze JSON plus n and seed on stdout")
     parser.add_argument("--noise", type=float, default=0.1, help="mean chance of a random or late pick (default 0.1)")
-    parser.add_argument("--tick-hz", type=float, default=10.0, help="tick rate of the in-process server (default 10)")
+    parser.add_argument(
+        "--wall-clock",
+        action="store_true",
+        help="run the in-process server on the wall clock (results then depend on the machine's load)",
+    )
+    parser.add_argument(
+        "--tick-hz",
+        type=float,
+        default=None,
+        help="tick rate of the in-process server (default: the study's on the simulated clock, 10 on the wall clock)",
+    )
     parser.add_argument("--concurrency", type=int, default=4, help="participants playing at once (default 4)")
     parser.add_argument("--studies-dir", type=Path, default=None, help="study configs (default the repo's studies/)")
     parser.set_defaults(func=run)
@@ -59,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
 
     from steakhouse.analysis import AnalysisInputError
     from steakhouse.analysis.report import document, render_markdown
-    from steakhouse.bots.pilot import PilotError, PilotResult, local_server, run_pilot
+    from steakhouse.bots.pilot import PilotError, PilotResult, local_server, quality_blocks, run_pilot
     from steakhouse.cli.study_source import find_study
     from steakhouse.server.services.analysis import DEFAULT_DVS
     from steakhouse.study.errors import StudyError
@@ -70,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         return _problem("--seed must be non-negative", 2)
     if not 0 <= args.noise <= 1:
         return _problem("--noise must be in [0, 1]", 2)
-    if args.concurrency < 1 or args.tick_hz <= 0 or args.tick_hz > 60:
+    if args.concurrency < 1 or (args.tick_hz is not None and not 0 < args.tick_hz <= 60):
         return _problem("--concurrency must be >= 1 and --tick-hz in (0, 60]", 2)
     try:
         config = find_study(args.study, args.studies_dir)
@@ -78,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         return _problem("; ".join(exc.problems), 1)
     out = args.out or Path(f"pilot-{args.study}-{args.seed}")
     bar = tqdm(total=args.n, desc=f"pilot {args.study}", unit="participant", file=sys.stderr)
+
+    simulated = args.base is None and not args.wall_clock
 
     def play(base: str, token: str) -> PilotResult:
         return run_pilot(
@@ -92,11 +109,16 @@ def run(args: argparse.Namespace) -> int:
             kb_delay=config.kb_delay,
             concurrency=args.concurrency,
             on_done=lambda report: bar.update(1),
+            simulated_clock=simulated,
+            # A fresh database each time: the same ids, so the same trial seeds, on every run.
+            prefix=f"pilot-{args.seed}" if simulated else None,
         )
 
     try:
         if args.base is None:
-            with local_server(tick_hz=args.tick_hz, studies_dir=args.studies_dir) as server:
+            tick_hz = args.tick_hz if simulated else (args.tick_hz or 10.0)
+            seed = args.seed if simulated else None
+            with local_server(tick_hz=tick_hz, studies_dir=args.studies_dir, simulated_seed=seed) as server:
                 result = play(server.base_url, server.admin_token)
         else:
             token = args.admin_token or os.environ.get("STEAKHOUSE_ADMIN_TOKEN")
@@ -110,16 +132,14 @@ def run(args: argparse.Namespace) -> int:
     failed = [r for r in result.reports if not r.ok]
     for report in failed:
         print(f"steakhouse pilot: {report.name} did not finish: {report.error}", file=sys.stderr)
-    if result.deadline_miss_rate is not None:
-        print(
-            f"planner deadline misses: {100 * result.deadline_miss_rate:.2f} % of measured ticks"
-            + (" (high: try a lower --tick-hz)" if result.deadline_miss_rate > 0.01 else ""),
-            file=sys.stderr,
-        )
+    print(f"steakhouse pilot: {result.quality.headline()}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_json_dict(), indent=2, allow_nan=False))
     else:
-        print(render_markdown(document(result.analysis, f"simulated pilot of {args.study}")), end="")
+        blocks = document(
+            result.analysis, f"simulated pilot of {args.study}", preface=quality_blocks(result.quality, result.human)
+        )
+        print(render_markdown(blocks), end="")
     written = [result.files.markdown, result.files.html, *result.files.images.values()]
     print(f"wrote the export and {', '.join(map(str, written))}", file=sys.stderr)
     return 0

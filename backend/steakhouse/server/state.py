@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from steakhouse.agents.registry import planner_names
 from steakhouse.domain.layout import available_layouts
+from steakhouse.server.game.sim_clock import SimulatedClock
 from steakhouse.server.services.auth import ensure_admin_token
 from steakhouse.server.services.catalog import sync_study_files
 from steakhouse.server.settings import Settings
@@ -28,6 +29,8 @@ class AppState:
     admin_token_hash: str
     layout_names: frozenset[str]
     planner_names: tuple[str, ...]
+    # A pilot's in-process server only (bots/pilot.py sets it; no setting can): server/game/sim_clock.py.
+    sim_clock: SimulatedClock | None = None
 
 
 def prepare(settings: Settings) -> AppState:

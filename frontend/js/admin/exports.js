@@ -201,9 +201,19 @@ function pilotPanel(slug) {
       return;
     }
     status.textContent = `Pilot of ${pilot.n} model participants (seed ${pilot.seed}): model of the human, not people.`;
+    const q = pilot.quality;
+    const quality = q
+      ? h(
+          "p",
+          { class: q.estimate ? "muted" : "message", testid: "pilot-quality" },
+          `Deadline misses ${(100 * (q.deadline_miss_rate ?? NaN)).toFixed(2)} %, trials completed ` +
+            `${(100 * (q.completion_rate ?? NaN)).toFixed(1)} % (${q.clock} clock). ` +
+            (q.estimate ? "An estimate under the model participants." : `Not an estimate: ${q.problems.join("; ")}.`),
+        )
+      : null;
     const report = h("button", { class: "secondary", testid: "pilot-report" }, "Open the pilot's report");
     report.onclick = openReport(report, `/api/admin/pilots/${encodeURIComponent(id)}/report.html`);
-    mount(body, h("p", {}, report), dvBlocks(dvResults(pilot), null));
+    mount(body, quality, h("p", {}, report), dvBlocks(dvResults(pilot), null));
   }
   run.onclick = async () => {
     run.disabled = true;

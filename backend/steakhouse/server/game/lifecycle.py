@@ -27,6 +27,7 @@ from steakhouse.server.game.connection import CLOSE_RETRY
 from steakhouse.server.game.live import LiveTrial
 from steakhouse.server.game.messages import error_message
 from steakhouse.server.game.planner_pool import PlannerPool
+from steakhouse.server.game.sim_clock import TickedRunClock
 from steakhouse.server.game.storage import TrialStorage, Write
 from steakhouse.server.game.transport import Watchers
 from steakhouse.store import trials as trial_store
@@ -103,7 +104,7 @@ class TrialLifecycle:
             return
         live.next_at = now + live.period * (1.0 + _phase(live.trial_id))
         # Always a fresh request: one made before the pause may have run out of time meanwhile.
-        live.request_decision(self.pool, deadline=live.next_at - live.margin)
+        live.request_decision(self.pool, deadline=live.decision_deadline(live.next_at))
         live.generation += 1
         live.task = asyncio.create_task(self._loop(live, live.generation), name=f"trial-{live.trial_id}")
 
@@ -146,13 +147,18 @@ class TrialLifecycle:
     async def _loop(self, live: LiveTrial, generation: int) -> None:
         try:
             while live.status == RUNNING and live.generation == generation:
-                delay = live.next_at - time.monotonic()
-                if delay > 0:
-                    await asyncio.sleep(delay)
+                if live.simulated:
+                    await self._simulated_wait(live)
+                else:
+                    delay = live.next_at - time.monotonic()
+                    if delay > 0:
+                        await asyncio.sleep(delay)
                 if live.status != RUNNING or live.generation != generation:
                     return
                 now = time.monotonic()
-                lateness_ms = max(0.0, now - live.next_at) * 1000.0
+                lateness_ms = 0.0 if live.simulated else max(0.0, now - live.next_at) * 1000.0
+                if isinstance(live.clock, TickedRunClock):
+                    live.clock.advance()  # the simulated clock: one period per tick played
                 live.tick(self.pool, now, lateness_ms)
                 self.broadcast(live, lateness_ms=lateness_ms)
                 if live.over:
@@ -170,6 +176,15 @@ class TrialLifecycle:
                 if live.conn is not None:
                     live.conn.send(error_message("server_error", "the trial stopped on a server error"))
                     live.conn.close(1011, "server error")
+
+    @staticmethod
+    async def _simulated_wait(live: LiveTrial) -> None:
+        """The simulated clock's tick (sim_clock.py): the planner's decision about this state and
+        the participant's acknowledgement of this state's frame, however long they take."""
+        if live.pending is not None:
+            await asyncio.wait([live.pending.future])  # not cancelled if this task is (a pause)
+        if live.conn is not None:
+            await live.replies.wait_for(live.runner.state.tick, live.trial_id)
 
     def broadcast(self, live: LiveTrial, *, lateness_ms: float | None) -> None:
         if self.watchers.watched(live.trial_id):

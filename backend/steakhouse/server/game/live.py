@@ -17,6 +17,7 @@ from typing import Any
 from steakhouse import json_text
 from steakhouse.server.game.connection import Connection
 from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec
+from steakhouse.server.game.sim_clock import NO_DEADLINE, ReplyGate
 from steakhouse.server.game.storage import Write
 from steakhouse.server.game.trial_runner import DecisionResult, TrialRunner
 from steakhouse.server.game.trial_time import PauseLog, RunClock, now_iso
@@ -61,6 +62,10 @@ class LiveTrial:
     ready_since: float = 0.0
     ready_timer: asyncio.Task[None] | None = None
     ready_info: dict[str, Any] | None = None
+    # On a pilot's simulated clock (sim_clock.py): decisions have no deadline, and the tick loop
+    # waits for the participant's acknowledgement of each frame (`replies`).
+    simulated: bool = False
+    replies: ReplyGate = field(default_factory=ReplyGate)
 
     @property
     def trial_id(self) -> str:
@@ -80,6 +85,10 @@ class LiveTrial:
     def margin(self) -> float:
         # Time kept between the planner's deadline and the tick, for the answer's trip back.
         return max(0.003, min(0.02, self.period * 0.1))
+
+    def decision_deadline(self, tick_at: float) -> float:
+        """When the decision for a tick due at `tick_at` must be in (never, on the simulated clock)."""
+        return NO_DEADLINE if self.simulated else tick_at - self.margin
 
     # -- pauses --------------------------------------------------------------------------------
     def begin_pause(self, reason: str) -> None:
@@ -113,7 +122,7 @@ class LiveTrial:
         self.rows.append({"tick": row["tick"], "payload": json_text.fragment(row, default=str)})
         self.last_decision = {k: row[k] for k in ("planner_ms", "planner_compute_ms", "deadline_miss", "fallback")}
         if not runner.over:
-            self.request_decision(pool, deadline=self.next_at + self.period - self.margin)
+            self.request_decision(pool, deadline=self.decision_deadline(self.next_at + self.period))
         if self.conn is not None:
             self.conn.send(self.frame())
 

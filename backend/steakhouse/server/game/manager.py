@@ -38,17 +38,20 @@ from steakhouse.server.game.connection import (
     CLOSE_RETRY,
     CLOSE_UNAUTHORIZED,
     Connection,
+    RateLimiter,
 )
 from steakhouse.server.game.lifecycle import FLUSH_INTERVAL_S, PAUSED, RUNNING, TrialLifecycle
 from steakhouse.server.game.live import LiveTrial
 from steakhouse.server.game.messages import (
     InterruptMessage,
     MessageError,
+    PingMessage,
     ReadyMessage,
     SubtaskMessage,
     error_message,
 )
 from steakhouse.server.game.planner_pool import PlannerPool, PolicySpec, build_kitchen
+from steakhouse.server.game.sim_clock import check_database
 from steakhouse.server.game.storage import TrialStorage, TrialUnavailable
 from steakhouse.server.game.transport import ClientMessage, Handler, Watchers, accepted, read_only, receive_loop, refuse
 from steakhouse.server.game.trial_runner import TrialRunner
@@ -100,6 +103,9 @@ class TrialManager:
         self.instance_id = self.settings.instance_id or default_instance_id(self.settings.port)
         # SQLite: `steakhouse serve` holds the file's instance lock, so this is the only one.
         self.only_instance = is_sqlite(self.settings.resolved_database_url)
+        self.sim_clock = app_state.sim_clock  # a pilot's in-process server only (sim_clock.py)
+        if self.sim_clock is not None:
+            check_database(self.settings.resolved_database_url)
 
     @property
     def live(self) -> dict[str, LiveTrial]:
@@ -185,6 +191,9 @@ class TrialManager:
     # -- participant socket --------------------------------------------------------------------
     async def serve_participant(self, websocket: WebSocket, trial_id: str, token: str | None) -> None:
         async with accepted(websocket) as conn:
+            if self.sim_clock is not None:
+                # A tick per acknowledgement: as many messages a second as the machine allows.
+                conn.limiter = RateLimiter(rate=float("inf"), burst=float("inf"))
             live: LiveTrial | None = None
             try:
                 runtime = await asyncio.to_thread(self.storage.authorize, trial_id, token)
@@ -223,6 +232,8 @@ class TrialManager:
                 live.runner.pick(message.name)
             elif isinstance(message, InterruptMessage):
                 live.runner.interrupt(message.action)
+            elif isinstance(message, PingMessage) and message.tick is not None and live.simulated:
+                live.replies.note(message.tick)
             # else a ping, a keep-alive: nothing to do
 
         return handle
@@ -344,6 +355,8 @@ class TrialManager:
         live = LiveTrial(runtime=runtime, runner=runner, spec=spec, status=PAUSED, lease=lease)
         if status == trial_store.PENDING and runtime.ready_timeout_s > 0:
             live.awaiting_ready, live.ready_since = True, time.monotonic()
+        if self.sim_clock is not None:
+            live.simulated, live.clock = True, self.sim_clock.run_clock(runtime.tick_hz)
         if status != trial_store.PENDING:
             try:
                 resumed = await asyncio.to_thread(self.storage.rebuild, runtime, runner)
@@ -353,7 +366,12 @@ class TrialManager:
                 raise TrialUnavailable(
                     "trial_interrupted", "this trial cannot be resumed; its data is kept", CLOSE_CONFLICT
                 ) from None
-            live.runner, live.clock, live.pauses = resumed.runner, RunClock(resumed.elapsed_s), resumed.pauses
+            live.runner, live.pauses = resumed.runner, resumed.pauses
+            live.clock = (
+                RunClock(resumed.elapsed_s)
+                if self.sim_clock is None
+                else self.sim_clock.run_clock(runtime.tick_hz, resumed.elapsed_s)
+            )
         return live
 
     # -- admin live view -----------------------------------------------------------------------

@@ -2,8 +2,12 @@
 
     {"type": "subtask", "name": <subtask name>}
     {"type": "interrupt", "action": "up" | "down" | "left" | "right" | "stay" | "interact"}
-    {"type": "ping"}
+    {"type": "ping"}       (optionally "tick": N, see below)
     {"type": "ready"}      the participant pressed Start on the ready step (docs/websocket.md)
+
+A ping with a `tick` says "I have taken in the frame of tick N and sent all I answer to it" (a
+model participant on a pilot's simulated clock, server/game/sim_clock.py, sends it after each
+frame; the tick loop there waits for it). Elsewhere the tick is ignored.
 
 `parse_client_message` turns raw text into one of the models or raises `MessageError` with a
 stable `code` the server sends back in an `error` message. Nothing here touches a trial.
@@ -50,6 +54,7 @@ class InterruptMessage(_Message):
 
 class PingMessage(_Message):
     type: Literal["ping"]
+    tick: int | None = Field(default=None, ge=0, le=10**9)
 
 
 class ReadyMessage(_Message):

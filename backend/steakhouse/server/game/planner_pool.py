@@ -25,6 +25,7 @@ import contextlib
 import itertools
 import json
 import logging
+import math
 import multiprocessing
 import os
 import threading
@@ -135,20 +136,20 @@ def _prepare(spec: PolicySpec) -> str | None:
 def decide(
     spec: PolicySpec, request: DecisionRequest, budget_s: float | None, deadline: float
 ) -> DecisionResult | None:
-    """One decision (in a worker). `deadline` is absolute, on time.monotonic()."""
+    """One decision (in a worker). `deadline` is absolute, on time.monotonic(); an infinite one
+    (a pilot's simulated clock, sim_clock.py) means no time budget at all: the planner finishes
+    its rollouts, as in `simulate`, whatever the machine's load."""
     remaining = deadline - time.monotonic()
     if remaining <= 0:
         return None
     policy = _policy(spec)
-    seconds = min(budget_s, remaining) if budget_s else remaining
+    budget = None
+    if not math.isinf(deadline):
+        budget = Budget(seconds=min(budget_s, remaining) if budget_s else remaining, clock=time.perf_counter)
     start = time.perf_counter()
     memory = policy.initial_memory(request.state) if request.fresh_memory else request.memory
     decision = policy.decide(
-        request.state,
-        memory,
-        request.events,
-        make_rng(request.seed, "robot", request.tick),
-        Budget(seconds=seconds, clock=time.perf_counter),
+        request.state, memory, request.events, make_rng(request.seed, "robot", request.tick), budget
     )
     elapsed_ms = (time.perf_counter() - start) * 1000.0
     return DecisionResult(request.tick, decision.action, decision.memory, dict(decision.info), elapsed_ms)

@@ -39,7 +39,13 @@ def enter_study(slug: str, body: EntryCreate, session: SessionDep, state: StateD
     assignment (with a fresh token; the few latest earlier tokens stay valid, older ones are
     dropped). Always 201, `resumed` tells. Entries are rate-limited per client address (429)."""
     try:
-        entry = enroll(session, slug=slug, external_ids=body.external_ids, planner_names=state.planner_names)
+        entry = enroll(
+            session,
+            slug=slug,
+            external_ids=body.external_ids,
+            planner_names=state.planner_names,
+            trial_seed=state.sim_clock.trial_seed if state.sim_clock else None,
+        )
     except StudyNotFound:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}") from None
     except MissingIdentity as exc:  # the schema requires one already; enroll checks again

@@ -44,6 +44,10 @@ class PilotPublic(BaseModel):
     status: str
     participants_done: int
     error: str | None
+    quality: dict[str, Any] | None = Field(
+        None, description="deadline misses, completion rate, and whether the result is an estimate"
+    )
+    human: dict[str, Any] | None = Field(None, description="the model participants that played")
     results: dict[str, Any] | None
 
 

@@ -13,7 +13,7 @@ order only once it passes (`enroll` with the passed check), chosen from the fill
 from __future__ import annotations
 
 import secrets
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -34,6 +34,9 @@ from steakhouse.study.counterbalance import choose_order, condition_orders, orde
 # SESSION_ID, ...) are kept with the participant but do not decide who they are: Prolific gives a
 # returning participant a new SESSION_ID.
 IDENTITY_KEYS: tuple[str, ...] = ("PROLIFIC_PID", "participant")
+# (recruitment id, trial position) -> the trial's seed; only a pilot's server gives one
+# (server/game/sim_clock.py), everywhere else a trial's seed is random.
+TrialSeed = Callable[[str, int], int]
 
 
 class StudyNotFound(LookupError):
@@ -120,6 +123,7 @@ def enroll(
     external_ids: Mapping[str, str],
     planner_names: Collection[str],
     check: CheckRecord | None = None,
+    trial_seed: TrialSeed | None = None,
 ) -> Enrollment:
     """Resume, or assign an order and trials. `check` is a passed browser check: it is stored
     with the participant, and it is what lets a participant screened out earlier take an order
@@ -141,7 +145,13 @@ def enroll(
         session.rollback()
         raise ScreenedOut(existing.check_reason)
     participant = _assign(
-        session, study=study, external_key=key, external_ids=external_ids, planners=planner_names, existing=existing
+        session,
+        study=study,
+        external_key=key,
+        external_ids=external_ids,
+        planners=planner_names,
+        existing=existing,
+        trial_seed=trial_seed,
     )
     if check is not None:
         participant_store.record_check(session, participant=participant, check=check)
@@ -214,6 +224,7 @@ def _assign(
     external_ids: Mapping[str, str],
     planners: Collection[str],
     existing: Participant | None,
+    trial_seed: TrialSeed | None = None,
 ) -> Participant:
     """The least-filled order and its trials, for a new participant or a screened-out one
     (who enrols under the current config version, like a new one)."""
@@ -238,7 +249,14 @@ def _assign(
         participant_store.give_order(
             session, participant=participant, order_index=index, order_key=order_key(orders[index])
         )
-    _create_trials(session, participant=participant, config=config, order=orders[index], planners=planners)
+    _create_trials(
+        session,
+        participant=participant,
+        config=config,
+        order=orders[index],
+        planners=planners,
+        seed_of=(lambda position: trial_seed(external_key, position)) if trial_seed else None,
+    )
     return participant
 
 
@@ -249,6 +267,7 @@ def _create_trials(
     config: StudyConfig,
     order: tuple[Condition, ...],
     planners: Collection[str],
+    seed_of: Callable[[int], int] | None = None,
 ) -> None:
     measured = [(condition, config.view_of(condition)) for condition in order]
     plan: list[tuple[bool, str, str, str]] = []
@@ -273,5 +292,5 @@ def _create_trials(
             planner_params=config.planner_params(planner),
             layout=layout,
             view=view,
-            seed=secrets.randbits(63),
+            seed=secrets.randbits(63) if seed_of is None else seed_of(position),
         )

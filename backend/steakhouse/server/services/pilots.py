@@ -49,7 +49,7 @@ class Pilot:
     def public(self) -> dict[str, Any]:
         results = None
         if self.result is not None:
-            results = {k: v for k, v in self.result.items() if k not in ("n", "seed")}
+            results = {k: v for k, v in self.result.items() if k not in ("n", "seed", "quality", "human")}
         return {
             "pilot_id": self.pilot_id,
             "study": self.study,
@@ -58,6 +58,10 @@ class Pilot:
             "status": self.status,
             "participants_done": self.done,
             "error": self.error,
+            # Deadline misses, completion, and whether the result may be called an estimate
+            # (bots/pilot.py PilotQuality); which model participants played.
+            "quality": None if self.result is None else self.result.get("quality"),
+            "human": None if self.result is None else self.result.get("human"),
             "results": results,
         }
 
