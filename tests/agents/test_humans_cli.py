@@ -50,3 +50,9 @@ def test_a_bad_human_is_one_clear_line_and_exit_2(
     code, out, err = simulate(capsys, *argv)
     assert code == 2 and out == ""
     assert message in err and "Traceback" not in err
+
+
+def test_the_table_names_the_human(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = simulate(capsys, "--human", "boltzmann", "--human-param", "tau=2")
+    assert code == 0, err
+    assert out.splitlines()[-1] == "simulated human: boltzmann(tau=2.0)"

@@ -109,8 +109,10 @@ def test_table_output(capsys: pytest.CaptureFixture[str]) -> None:
         "ms",
         "p50/p95",
     ]
-    assert [line.split()[0] for line in lines[2:]] == ["practice", "island_1", "all"]
-    assert all("100%" in line and " ± " in line for line in lines[2:])
+    body, footer = lines[2 : lines.index("")], lines[lines.index("") + 1 :]
+    assert [line.split()[0] for line in body] == ["practice", "island_1", "all"]
+    assert all("100%" in line and " ± " in line for line in body)
+    assert footer == ["simulated human: greedy"]
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,7 @@ from steakhouse.analysis.robustness_plot import write_robustness_plot
 from steakhouse.cli.main import main
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.sim.episode import EpisodeResult
-from steakhouse.sim.robustness import MEASURES, Kitchen, Sweep, heldout_kitchens, measure_row, robustness
+from steakhouse.sim.robustness import MEASURES, SWEEPS, Kitchen, Sweep, heldout_kitchens, measure_row, robustness
 
 FAST = {"n_rollouts": 1, "rollout_depth": 2, "abstract_depth": 3}
 
@@ -24,6 +24,13 @@ def test_the_heldout_kitchens_are_the_protocols(tmp_path: Path) -> None:
     assert {k.first_seed for k in kitchens} == {1000}
     missing = heldout_kitchens(tmp_path / "none.toml", generated=2)
     assert [k.layout.name for k in missing] == [*names[:3], "generated_1000", "generated_1001"]
+
+
+def test_a_sweep_varies_one_parameter_and_holds_the_others() -> None:
+    specs = {s.param: [s.spec(v).params_dict for v in s.levels] for s in SWEEPS if s.human == "mismatch"}
+    assert [p["fov_degrees"] for p in specs["kb_delay"]] == [120.0] * 3
+    assert [p["kb_delay"] for p in specs["fov_degrees"]] == [3] * 3
+    assert all(len(s.levels) >= 3 for s in SWEEPS) and len({s.human for s in SWEEPS}) >= 5
 
 
 def _ep(planner: str, seed: int, timesteps: int) -> EpisodeResult:

@@ -161,7 +161,8 @@ def run(args: argparse.Namespace) -> int:
     table = summarise(results)
     if len(layouts) > 1:
         table += summarise(results, by=("planner",))
-    return _emit(format_table(table))
+    # Which human played, beside the table (the JSON rows carry it per episode).
+    return _emit(format_table(table) + f"\n\nsimulated human: {config.human.label}")
 
 
 def _emit(text: str) -> int:

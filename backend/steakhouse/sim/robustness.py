@@ -50,16 +50,18 @@ class Sweep:
     param: str
     levels: tuple[float | int, ...]
     reference: str
+    fixed: tuple[tuple[str, float | int], ...] = ()  # the model's other parameters, held at these
 
     def spec(self, level: float | int) -> HumanSpec:
-        return make_human(self.human, {self.param: level})
+        return make_human(self.human, {**dict(self.fixed), self.param: level})
 
 
 SWEEPS: tuple[Sweep, ...] = (
     Sweep("boltzmann", "tau", (0.25, 1.0, 4.0), "0"),
     Sweep("epsilon", "epsilon", (0.1, 0.25, 0.5), "0"),
-    Sweep("mismatch", "fov_degrees", (180.0, 90.0, 60.0), "120"),
-    Sweep("mismatch", "kb_delay", (1, 6, 10), "3"),
+    # One perception parameter at a time: the other at the robot's model's value (the run's default).
+    Sweep("mismatch", "fov_degrees", (180.0, 90.0, 60.0), "120", (("kb_delay", 3),)),
+    Sweep("mismatch", "kb_delay", (1, 6, 10), "3", (("fov_degrees", 120.0),)),
     Sweep("forgetful", "forget_after", (40, 20, 10), "inf"),
     Sweep("slow", "k", (2, 3, 4), "1"),
 )
