@@ -11,7 +11,7 @@ from steakhouse.agents.human_model import GreedyHuman
 from steakhouse.agents.registry import make_policy
 from steakhouse.domain.seeding import make_rng
 from steakhouse.envs import parallel_env
-from steakhouse.envs.observation import PLANE_NAMES, PLANES
+from steakhouse.envs.observation import GRID_SIZE, PLANE_NAMES, PLANES
 
 DYNAMIC = PLANE_NAMES.index("partner")  # planes from here on are masked by the human's FOV
 WORLD = PLANE_NAMES.index("counter_meat")  # objects and station contents from here on
@@ -48,7 +48,9 @@ def test_the_humans_observation_shows_nothing_outside_its_fov() -> None:
     while env.agents:
         state = env._episode.state
         human, robot = obs["human"], obs["robot"]
-        view = fov.view(state.human.pos, state.human.facing)
+        h, w = env.options.layout.height, env.options.layout.width
+        view = np.zeros(human["grid"].shape[1:], bool)  # the padded grid; the kitchen is top-left
+        view[:h, :w] = fov.view(state.human.pos, state.human.facing)
         assert np.array_equal(human["grid"][PLANE_NAMES.index("human_view")], view.astype(np.float32))
         outside = ~view
         assert not human["grid"][DYNAMIC:, outside].any()  # nothing of the world beyond the FOV
@@ -73,13 +75,18 @@ def test_observations_are_in_their_space_and_fixed_shape() -> None:
     layout = env.options.layout
     for agent in env.possible_agents:
         assert env.observation_space(agent).contains(obs[agent])
-        assert obs[agent]["grid"].shape == (PLANES, layout.height, layout.width)
+        assert obs[agent]["grid"].shape == (PLANES, *GRID_SIZE)  # padded: the same on every layout
+        real = obs[agent]["grid"][PLANE_NAMES.index("real")]
+        assert real.sum() == layout.height * layout.width and real[: layout.height, : layout.width].all()
 
 
 def test_same_actions_same_episode_and_infos_report_the_kb() -> None:
     a, b = _random_episode(5), _random_episode(5)
     assert len(a) == len(b)
     for (obs_a, info_a), (obs_b, info_b) in zip(a, b, strict=True):
+        for agent in ("human", "robot"):
+            mask_a, mask_b = info_a[agent].pop("action_mask"), info_b[agent].pop("action_mask")
+            assert np.array_equal(mask_a, mask_b)
         assert info_a == info_b
         for agent in ("human", "robot"):
             for key in obs_a[agent]:
@@ -88,7 +95,7 @@ def test_same_actions_same_episode_and_infos_report_the_kb() -> None:
 
 
 def test_a_served_dish_rewards_both_and_the_end_is_terminal() -> None:
-    env = parallel_env(layout="practice", step_cost=0.01)
+    env = parallel_env(layout="practice", reward="dishes", step_cost=0.01)
     env.reset(seed=0)
     rewards, last = [], None
     k = env._kitchen  # both agents played by the study's simulated human and greedy robot
@@ -115,6 +122,10 @@ def test_bad_input_is_a_clear_error() -> None:
         parallel_env(horizon=0)
     with pytest.raises(ValueError, match="step_cost"):
         parallel_env(step_cost=-1)
+    with pytest.raises(ValueError, match="reward must be one of"):
+        parallel_env(reward="points")
+    with pytest.raises(ValueError, match="grid_size"):
+        parallel_env(grid_size=(5, 5))
     env = parallel_env()
     with pytest.raises(RuntimeError, match="reset"):
         env.step({"human": 4, "robot": 4})

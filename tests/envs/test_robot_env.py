@@ -52,6 +52,9 @@ def _same(a: list[tuple], b: list[tuple]) -> bool:
             if isinstance(u, dict) and all(isinstance(w, np.ndarray) for w in u.values()):
                 if not all(np.array_equal(u[k], v[k]) for k in u):
                     return False
+            elif isinstance(u, dict):
+                if u.keys() != v.keys() or not all(np.array_equal(u[k], v[k]) for k in u):
+                    return False
             elif u != v:
                 return False
     return True
@@ -75,7 +78,7 @@ def test_the_robot_env_runs_the_engines_episode(layout: str) -> None:
     """With the greedy policy acting as the robot, the env plays the same episode as the
     simulator (sim/episode.py): same length, same end, every state, the same interruptions."""
     seed = 3
-    env = RobotEnv(layout=layout)
+    env = RobotEnv(layout=layout, reward="dishes")
     k = env._kitchen
     robot = make_policy("greedy", k, {})
     env.reset(seed=seed)
@@ -102,6 +105,8 @@ def test_the_robot_env_runs_the_engines_episode(layout: str) -> None:
 def test_bad_input_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match="render_mode"):
         RobotEnv(render_mode="human")
+    with pytest.raises(ValueError, match="no parameter"):
+        RobotEnv(human="epsilon", human_params={"epsilonn": 0.1})
     with pytest.raises(Exception, match="nowhere"):
         RobotEnv(layout="nowhere")
     env = RobotEnv()
@@ -114,3 +119,7 @@ def test_bad_input_is_a_clear_error() -> None:
         env.step("left")
     with pytest.raises(ValueError, match="non-negative"):
         env.reset(seed=-1)
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(seed=0, options={"layuot": "practice"})
+    with pytest.raises(KeyError, match="unknown layout"):
+        env.reset(seed=0, options={"layout": "nowhere"})

@@ -14,12 +14,17 @@ from __future__ import annotations
 
 import gymnasium
 
+from steakhouse.domain.layout import DEFAULTS
 from steakhouse.envs.parallel import SteakhouseParallelEnv, parallel_env
 from steakhouse.envs.robot import RobotEnv
 
 ENV_ID = "Steakhouse-v0"
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="steakhouse.envs.robot:RobotEnv")
+# The layouts' own horizon (DEFAULTS["horizon"]): the env truncates there itself; a longer
+# `horizon` needs gymnasium.make(..., max_episode_steps=...) too.
+MAX_EPISODE_STEPS = DEFAULTS["horizon"]
 
-__all__ = ["ENV_ID", "RobotEnv", "SteakhouseParallelEnv", "parallel_env"]
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point="steakhouse.envs.robot:RobotEnv", max_episode_steps=MAX_EPISODE_STEPS)
+
+__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "RobotEnv", "SteakhouseParallelEnv", "parallel_env"]

@@ -1,20 +1,26 @@
-"""What an agent of the environments observes: fixed-shape arrays for one kitchen.
+"""What an agent of the environments observes: fixed-shape arrays, the same shape on every layout.
 
 One observation is a dict of three float32 arrays, all in [0, 1]:
 
-`grid`, shape (PLANES, height, width), one plane per feature (PLANE_NAMES gives the order):
-  0-7   the kitchen itself: counter, chopping board, plate / meat / onion dispenser, grill,
+`grid`, shape (PLANES, GRID_HEIGHT, GRID_WIDTH) = (24, 11, 15) by default: the kitchen in the
+top-left corner, padded with zeros to a grid that holds every shipped and generated kitchen
+(the `grid_size` option sets another), one plane per feature (PLANE_NAMES gives the order):
+  0     real: 1 on the layout's own tiles, 0 on the padding;
+  1-8   the kitchen itself: counter, chopping board, plate / meat / onion dispenser, grill,
         serving counter, sink (static: the human knows its kitchen even where it does not look);
-  8     the human's field of view (1 on the tiles the human sees now);
-  9     this agent's position; 10 the partner's position;
-  11-16 objects on counters: meat, onion, dirty plate, clean plate, steak on a plate, dish;
-  17-22 grills, boards and sinks: occupied, and progress (ticks cooked / cook time, chops /
+  9     the human's field of view (1 on the tiles the human sees now);
+  10    this agent's position; 11 the partner's position;
+  12-17 objects on counters: meat, onion, dirty plate, clean plate, steak on a plate, dish;
+  18-23 grills, boards and sinks: occupied, and progress (ticks cooked / cook time, chops /
         chop time, rinses / wash time; 1 = done).
 `agents`, shape (2, 12): row 0 this agent, row 1 the partner: [present, facing up/down/left/
   right (one-hot), holding nothing/meat/onion/dirty plate/clean plate/steak plate/dish].
 `progress`, shape (2,): [tick / horizon, dishes delivered / orders].
 
-The human's observation is masked by its FOV: planes 10-22 and the partner's row are zero
+With `flatten=True` the three are one float32 vector (grid, then agents, then progress, each
+in C order; `flat_size` gives its length).
+
+The human's observation is masked by its FOV: planes 11-23 and the partner's row are zero
 outside what the human sees (the partner's row entirely when the robot is out of view). The
 robot sees the whole kitchen (the robot of the study has full observability).
 """
@@ -34,6 +40,7 @@ from steakhouse.perception.fov import FovTable
 STATIC_TILES: Final = (tiles.COUNTER, *sorted(tiles.STATIONS))  # B D M O P S W: a fixed order
 HELD: Final = (tiles.MEAT, tiles.ONION, tiles.DIRTY_PLATE, tiles.CLEAN_PLATE, tiles.STEAK_PLATE, tiles.DISH)
 PLANE_NAMES: Final = (
+    "real",
     "counter",
     *(tiles.STATION_NAMES[ch].replace(" ", "_") for ch in STATIC_TILES[1:]),
     "human_view",
@@ -49,28 +56,56 @@ PLANE_NAMES: Final = (
 )
 PLANES: Final = len(PLANE_NAMES)
 AGENT_FEATURES: Final = 1 + 4 + 1 + len(HELD)
-_VIEW, _SELF, _PARTNER, _OBJECTS = 8, 9, 10, 11
-_STATIONS = ((tiles.GRILL, 17), (tiles.BOARD, 19), (tiles.SINK, 21))
+_REAL, _STATIC, _VIEW, _SELF, _PARTNER, _OBJECTS = 0, 1, 9, 10, 11, 12
+_STATIONS = ((tiles.GRILL, 18), (tiles.BOARD, 20), (tiles.SINK, 22))
+# The largest kitchen: the shipped layouts are at most 11 x 15 and domain/kitchen_gen.py draws
+# widths 9-15 and heights 7-11.
+GRID_SIZE: Final = (11, 15)  # (height, width)
 
 
-def observation_space(layout: Layout) -> spaces.Dict:
-    h, w = layout.height, layout.width
+def check_grid_size(grid_size: tuple[int, int], layout: Layout) -> tuple[int, int]:
+    """`grid_size` as (height, width) if `layout` fits in it, else a clear error."""
+    try:
+        h, w = (int(v) for v in grid_size)
+    except (TypeError, ValueError):
+        raise ValueError(f"grid_size must be (height, width), got {grid_size!r}") from None
+    if layout.height > h or layout.width > w:
+        raise ValueError(
+            f"layout {layout.name!r} is {layout.height} x {layout.width}, larger than the observation grid "
+            f"{h} x {w}: pass grid_size=({max(h, layout.height)}, {max(w, layout.width)})"
+        )
+    return h, w
+
+
+def flat_size(grid_size: tuple[int, int] = GRID_SIZE) -> int:
+    return PLANES * grid_size[0] * grid_size[1] + 2 * AGENT_FEATURES + 2
+
+
+def observation_space(grid_size: tuple[int, int] = GRID_SIZE, *, flatten: bool = False) -> spaces.Space:
+    if flatten:
+        return spaces.Box(0.0, 1.0, (flat_size(grid_size),), np.float32)
     return spaces.Dict(
         {
-            "grid": spaces.Box(0.0, 1.0, (PLANES, h, w), np.float32),
+            "grid": spaces.Box(0.0, 1.0, (PLANES, *grid_size), np.float32),
             "agents": spaces.Box(0.0, 1.0, (2, AGENT_FEATURES), np.float32),
             "progress": spaces.Box(0.0, 1.0, (2,), np.float32),
         }
     )
 
 
+def flatten_observation(obs: dict[str, np.ndarray]) -> np.ndarray:
+    return np.concatenate([obs["grid"].ravel(), obs["agents"].ravel(), obs["progress"]])
+
+
 class ObservationEncoder:
     """Encodes world states of one kitchen for either agent (static planes built once)."""
 
-    def __init__(self, layout: Layout, fov: FovTable, horizon: int) -> None:
+    def __init__(self, layout: Layout, fov: FovTable, horizon: int, grid_size: tuple[int, int] = GRID_SIZE) -> None:
         self.layout, self.fov, self.horizon = layout, fov, horizon
-        self._static = np.zeros((PLANES, layout.height, layout.width), np.float32)
-        for plane, ch in enumerate(STATIC_TILES):
+        self.grid_size = check_grid_size(grid_size, layout)
+        self._static = np.zeros((PLANES, *self.grid_size), np.float32)
+        self._static[_REAL, : layout.height, : layout.width] = 1.0
+        for plane, ch in enumerate(STATIC_TILES, start=_STATIC):
             for x, y in layout.positions(ch):
                 self._static[plane, y, x] = 1.0
         totals = (layout.cook_time, layout.chop_time, layout.wash_time)
@@ -82,7 +117,9 @@ class ObservationEncoder:
         """The observation of `agent` (HUMAN or ROBOT) at `state`."""
         grid = self._static.copy()
         human = state.human
-        view = self.fov.view(human.pos, human.facing)
+        h, w = self.layout.height, self.layout.width
+        view = np.zeros(self.grid_size, bool)
+        view[:h, :w] = self.fov.view(human.pos, human.facing)
         grid[_VIEW] = view
         me, partner = state.agents[agent], state.agents[1 - agent]
         grid[_SELF, me.pos[1], me.pos[0]] = 1.0
