@@ -206,4 +206,3 @@ def test_record_video_writes_a_file(tmp_path) -> None:
         done = terminated or truncated
     env.close()
     assert list(tmp_path.glob("*.mp4"))
-
