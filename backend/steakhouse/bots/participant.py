@@ -308,12 +308,13 @@ def _json(response: httpx.Response, expected: int) -> dict[str, Any]:
 
 
 def questionnaire_answers(items: list[dict[str, Any]], rng: np.random.Generator) -> dict[str, Any]:
-    """Valid answers to the trial's items: a scale point on the step grid, a short text."""
+    """Valid answers to the trial's items: a scale point on the step grid, a short text; an
+    optional text box left empty is sent as null, as the page sends it."""
     answers: dict[str, Any] = {}
     for item in items:
         if item.get("kind") == "text":
-            if item.get("required"):
-                answers[item["id"]] = "model participant"[: int(item.get("max_length", 1000))]
+            required = item.get("required")
+            answers[item["id"]] = "model participant"[: int(item.get("max_length", 1000))] if required else None
             continue
         lo, hi, step = int(item["min"]), int(item["max"]), int(item.get("step", 1))
         answers[item["id"]] = lo + step * int(rng.integers((hi - lo) // step + 1))

@@ -29,6 +29,7 @@ from steakhouse.server.services.pilots import PilotRunner
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
 from steakhouse.server.unavailable import install_database_unavailable
+from steakhouse.server.url_guard import UrlGuardMiddleware
 
 
 def create_app(settings: Settings | None = None, *, state: AppState | None = None) -> FastAPI:
@@ -62,6 +63,7 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
     install_log_filters()
     default_limit, limits = route_limits(body_limit=settings.body_limit_bytes, upload_limit=settings.upload_limit_bytes)
     app.add_middleware(BodyLimitMiddleware, default_limit=default_limit, routes=limits)
+    app.add_middleware(UrlGuardMiddleware)
     app.state.entry_limiter = (
         RateLimiter(rate=settings.entry_rate_per_s, burst=settings.entry_burst)
         if settings.entry_rate_per_s > 0

@@ -443,8 +443,13 @@ def questionnaire_columns() -> list[Column]:
         *TRIAL_KEY_COLUMNS,
         Column("item_id", "text", "Questionnaire item (see the items table below)."),
         Column("item_kind", "text", "scale | text (empty: the item is not in the study config)."),
-        Column("value_number", "number", "The answer on a scale item."),
-        Column("value_text", "text", "The answer to a free-text item."),
+        Column("value_number", "number", "The answer on a scale item (empty with value_text: the item was skipped)."),
+        Column(
+            "value_text",
+            "text",
+            "The answer to a free-text item; control characters the participant sent appear as Unicode "
+            "control pictures (NUL as U+2400), reversibly (docs/reliability.md).",
+        ),
         Column("answered_at", "datetime", "When the answer was submitted.", "UTC"),
     ]
 

@@ -42,6 +42,12 @@ def answers_for_trial(session: Session, *, trial_id: str) -> dict[str, AnswerVal
     return answers_for_trials(session, trial_ids=[trial_id]).get(trial_id, {})
 
 
+def trial_answered(session: Session, *, trial_id: str) -> bool:
+    """Whether this trial's questionnaire was submitted (skipped items count: stored as nulls)."""
+    found = session.scalar(select(QuestionnaireAnswer.id).where(QuestionnaireAnswer.trial_id == trial_id).limit(1))
+    return found is not None
+
+
 def answered_trial_ids(session: Session, *, participant_id: str) -> set[str]:
     return set(
         session.scalars(
@@ -55,8 +61,10 @@ def save_answers(
     *,
     participant_id: str,
     trial_id: str,
-    answers: Mapping[str, AnswerValue],
+    answers: Mapping[str, AnswerValue | None],
 ) -> None:
+    """One row per item; None (an optional item left blank) is a row with neither value, so a
+    questionnaire whose every answer is blank is still answered."""
     for item_id, value in answers.items():
         is_text = isinstance(value, str)
         session.add(
@@ -65,7 +73,7 @@ def save_answers(
                 trial_id=trial_id,
                 item_id=item_id,
                 value_text=value if is_text else None,
-                value_number=None if is_text else float(value),
+                value_number=None if is_text or value is None else float(value),
             )
         )
     session.flush()

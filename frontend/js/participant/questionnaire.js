@@ -67,6 +67,14 @@ function showProblems(form, problems) {
   form.querySelector(".item.invalid input, .item.invalid textarea")?.focus();
 }
 
+// A 422 lists problems {loc: ["body", "answers", <item id>], msg}: item id -> msg, or null.
+function itemProblems(detail) {
+  if (!Array.isArray(detail)) return null;
+  const out = {};
+  for (const p of detail) if (p.loc?.[1] === "answers" && p.loc.length > 2) out[p.loc[2]] = p.msg;
+  return Object.keys(out).length ? out : null;
+}
+
 /** Resolves once the answers are stored. */
 export async function showQuestionnaire(ctx, progress, trialId) {
   const detail = await ctx.session.trial(trialId);
@@ -98,7 +106,7 @@ export async function showQuestionnaire(ctx, progress, trialId) {
         resolve();
       } catch (err) {
         submit.disabled = false;
-        const problems = err instanceof ApiError ? err.body?.detail?.problems : null;
+        const problems = err instanceof ApiError ? itemProblems(err.body?.detail) : null;
         if (problems && typeof problems === "object") {
           showProblems(form, problems);
           status.textContent = "Please check the marked answers.";

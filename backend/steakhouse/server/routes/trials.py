@@ -39,7 +39,7 @@ def read_trial(
     runtime = runtime_for(trial, tick_hz_override=state.settings.tick_hz)
     config = config_of(participant.study_version)
     items = flow.items_for(config, trial)
-    answered = bool(answer_store.answers_for_trial(session, trial_id=trial.id))
+    answered = answer_store.trial_answered(session, trial_id=trial.id)
     return TrialDetailPublic(
         trial_id=trial.id,
         position=trial.position,

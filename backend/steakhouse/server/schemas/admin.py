@@ -8,6 +8,8 @@ from typing import Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic.json_schema import SkipJsonSchema
 
+from steakhouse.server.schemas.text import JsonObject, Multiline
+
 
 class StudySummary(BaseModel):
     slug: str
@@ -44,8 +46,8 @@ class StudyPut(BaseModel):
         extra="forbid", json_schema_extra={"oneOf": [{"required": ["toml"]}, {"required": ["config"]}]}
     )
 
-    toml: Annotated[str, Field(max_length=1_000_000)] | SkipJsonSchema[None] = None
-    config: dict[str, Any] | SkipJsonSchema[None] = None
+    toml: Annotated[Multiline, Field(max_length=1_000_000)] | SkipJsonSchema[None] = None
+    config: JsonObject | SkipJsonSchema[None] = None
 
     @model_validator(mode="after")
     def _one_of(self) -> StudyPut:
@@ -143,7 +145,7 @@ class CounterbalanceFill(BaseModel):
 class ExclusionCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    reason: str = Field(min_length=1, max_length=2000)
+    reason: Multiline = Field(min_length=1, max_length=2000)
 
 
 class EventPublic(BaseModel):

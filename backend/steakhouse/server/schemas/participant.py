@@ -6,12 +6,13 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
+from steakhouse.server.schemas.text import FreeText, Line
 from steakhouse.server.schemas.types import JsonInt
 from steakhouse.server.services.enrollment import IDENTITY_KEYS
 
 ExternalKey = Annotated[str, StringConstraints(pattern=r"^[A-Za-z][A-Za-z0-9_]{0,63}$")]
 # Not blank: surrounding blanks are stripped, and what is left must still hold a character.
-ExternalValue = Annotated[str, StringConstraints(min_length=1, max_length=128, strip_whitespace=True, pattern=r"\S")]
+ExternalValue = Annotated[Line, StringConstraints(min_length=1, max_length=128, strip_whitespace=True, pattern=r"\S")]
 
 
 def _has_identity(ids: dict[str, str]) -> dict[str, str]:
@@ -114,13 +115,14 @@ class TrialDetailPublic(TrialStatusPublic):
     round_summary: bool = True
 
 
-AnswerValue = int | str | None
+# A text answer is never refused for a control character: it is escaped (schemas/text.py).
+AnswerValue = int | FreeText | None
 
 
 class AnswersCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    answers: dict[str, AnswerValue] = Field(max_length=200)
+    answers: dict[Line, AnswerValue] = Field(max_length=200)
 
 
 class AnswersPublic(BaseModel):

@@ -26,6 +26,7 @@ from steakhouse.server.schemas.admin import (
     TrialDetail,
     TrialStart,
 )
+from steakhouse.server.schemas.text import json_controls
 from steakhouse.server.services.catalog import config_of, store_config
 from steakhouse.server.services.enrollment import active_cutoff
 from steakhouse.store import participants as participant_store
@@ -108,6 +109,12 @@ def put_study(
         config = parse_study_text(body.toml, source=source)
     else:
         config = parse_study(body.config or {}, source=source)
+    # TOML escapes (\u0000) can carry what the body's own text check never sees.
+    control = json_controls(config.model_dump(mode="json"))
+    if control is not None:
+        where, char = control
+        path = ".".join(map(str, where))
+        raise StudyError([f"{source}: {path}: must not contain control characters (found U+{ord(char):04X})"])
     if config.slug != slug:
         raise StudyError([f"{source}: slug: {config.slug!r} does not match the URL's {slug!r}"])
     checked = check_study(config, source=source, layout_names=layout_names, planner_names=planner_names)

@@ -114,11 +114,13 @@ def submit_answers(
         raise QuestionnaireRejected(422, "invalid questionnaire answers", problems)
     # Validated above: every value left is an int (scale) or a str (text); None means skipped.
     clean: dict[str, int | float | str] = {k: v for k, v in answers.items() if isinstance(v, int | float | str)}
-    existing = answer_store.answers_for_trial(session, trial_id=trial.id)
-    if existing:
-        return _same_or_conflict(existing, clean)
+    if answer_store.trial_answered(session, trial_id=trial.id):
+        return _same_or_conflict(answer_store.answers_for_trial(session, trial_id=trial.id), clean)
+    # Every item gets a row, a skipped optional one too (null): a blank answer is an answer,
+    # so a questionnaire of optional items left blank moves the participant on.
+    rows = {item.id: clean.get(item.id) for item in items}
     try:
-        answer_store.save_answers(session, participant_id=participant.id, trial_id=trial.id, answers=clean)
+        answer_store.save_answers(session, participant_id=participant.id, trial_id=trial.id, answers=rows)
         session.commit()
     except IntegrityError:  # a simultaneous post of this trial's answers won
         session.rollback()
