@@ -11,7 +11,7 @@ and says why: an expected-rate test, not an xfail. Measured (seeds 0-19): reveal
 from __future__ import annotations
 
 import pytest
-from steakhouse.sim.behaviours import Rate, behaviour_rates
+from steakhouse.sim.behaviours import Rate, behaviour_rates, waiting_pays
 
 SEEDS = 20
 
@@ -44,13 +44,23 @@ def test_stays_in_view_with_the_plate(rates: dict[str, Rate]) -> None:
 
 def test_fig4_the_paper_planner_does_not_wait_for_the_steak(rates: dict[str, Rate]) -> None:
     """u_shaped_3, the human passing the robot on its way to the cooked steak: neither planner holds
-    the plate pickup back until the human can see it (measured 0/20 and 0/20; both take it while
-    the human faces the grill, or first fetch meat). With the paper's value (Eq. 2: task costs and
-    rewards, the KB entering only through the human's next subtask) the wait is likely worth
-    nothing to it: the plate the human would fetch in vain comes two subtasks later (after serving,
-    the greedy rules fetch meat first), beyond the one-subtask look-ahead."""
+    the plate pickup back until the human can see it (measured 0/20 and 0/20). With the paper's
+    value (Eq. 2: task costs and rewards only) there is nothing to wait for here: see the next
+    test, a prompt pickup costs the human no trip at all; waiting only shrinks its KB gap."""
     r = rates["wait_for_steak"]
     assert r.rate("fov_aware") <= 0.1 and r.rate("baseline") <= 0.1, r
+
+
+def test_fig4_waiting_would_buy_a_smaller_kb_gap_and_no_task_cost() -> None:
+    """A scripted robot in the Fig. 4 situation, over 60 ticks and seeds 0-4: taking the plate at
+    once never sends the human for a redundant plate and never misdirects it, so no task cost tells
+    a wait from a prompt pickup; waiting 10 ticks (until the human has turned round) leaves its KB
+    wrong fewer variable-ticks in total (measured 75 vs 106) - the one thing Eq. 2 does not count."""
+    prompt = [waiting_pays(0, s) for s in range(5)]
+    waited = [waiting_pays(10, s) for s in range(5)]
+    assert not any(p["fetched"] or p["misdirected"] for p in prompt), prompt
+    assert not any(w["fetched"] or w["misdirected"] for w in waited), waited
+    assert sum(int(w["kb_gap"]) for w in waited) < sum(int(p["kb_gap"]) for p in prompt), (prompt, waited)
 
 
 def test_fig5_the_paper_planner_takes_no_staircase(rates: dict[str, Rate]) -> None:

@@ -35,6 +35,10 @@ Beside each behaviour the text table counts the seeds on which the human was inf
 (`human_informed`: its KB registered the object before the robot put it into its station, or by
 the window's end), whatever the robot's way of getting there.
 
+`waiting_pays` replays the Fig. 4 situation with a scripted robot that takes the plate after a
+given wait, to measure what waiting would buy the human (its redundant trips, misdirected ticks
+and KB gap), whatever a planner decides.
+
 `behaviour_rates` runs every situation for seeds seed … seed+n-1 with both planners (the same
 seeds), `format_rates` prints the table. Parameters are the planners' defaults unless given.
 """
@@ -48,16 +52,24 @@ from typing import Any
 
 from scipy import stats
 
-from steakhouse.domain import tiles
-from steakhouse.domain.state import AgentState
+from steakhouse.agents.context import kitchen
+from steakhouse.domain import subtasks, tiles
+from steakhouse.domain.layout import resolve_layout
+from steakhouse.domain.seeding import make_rng
+from steakhouse.domain.state import ROBOT, Action, AgentState, WorldState
 from steakhouse.sim.runner import map_ordered
 from steakhouse.sim.situation import (
     NOTHING,
     Run,
+    ScriptedRobot,
     Setup,
+    human_fetched,
     informed,
+    kb_gap_total,
+    misdirected,
     robot_event,
     robot_path,
+    run_scripted,
     run_situation,
     seen_streak,
 )
@@ -253,6 +265,46 @@ def behaviour_rates(
         p_value = float(stats.fisher_exact([[hits[p], n - hits[p]] for p in planners]).pvalue)
         out.append(Rate(name, scenario(name).figure, n, hits, p_value, told))
     return out
+
+
+# --- would waiting pay? (Fig. 4, with a scripted robot) -----------------------------------------
+
+
+def plate_after(wait: int, seed: int) -> ScriptedRobot:
+    """A scripted robot for wait_for_steak: stay `wait` ticks, then take a plate and walk the
+    shortest way to the sink and load it; then stay."""
+    layout = resolve_layout(scenario("wait_for_steak").setup.layout)
+    k = kitchen(layout)
+
+    def act(state: WorldState, i: int) -> Action:
+        if i < wait or (state.robot.holding is None and state.sinks[0] is not None):
+            return Action.STAY
+        name = "pickup_plate" if state.robot.holding is None else "place_plate"
+        return subtasks.next_action(layout, k.paths, state, ROBOT, name, make_rng(seed, "robot", state.tick))
+
+    return act
+
+
+def waiting_pays(wait: int, seed: int = 0, ticks: int = 60) -> dict[str, int | bool]:
+    """The human's cost of the plate taken after `wait` ticks, over `ticks`: whether it fetched a
+    plate itself, its misdirected ticks and its KB-gap variable-ticks."""
+    r = run_scripted(scenario("wait_for_steak").setup, plate_after(wait, seed), seed=seed, ticks=ticks)
+    return {"fetched": human_fetched(r, tiles.DIRTY_PLATE), "misdirected": misdirected(r), "kb_gap": kb_gap_total(r)}
+
+
+def format_waiting(seeds: Sequence[int] = range(5), waits: Sequence[int] = (0, 10), ticks: int = 60) -> str:
+    """The Fig. 4 what-if as text: the human's cost with the plate taken after each wait."""
+    lines = [
+        f"Fig. 4 what-if: a scripted robot takes the plate after W ticks (seeds {seeds[0]}-{seeds[-1]}, {ticks} ticks)"
+    ]
+    for w in waits:
+        out = [waiting_pays(w, s, ticks) for s in seeds]
+        lines.append(
+            f"  W={w:>2}: human fetched a plate itself on {sum(bool(o['fetched']) for o in out)}/{len(out)} seeds, "
+            f"misdirected ticks {sum(int(o['misdirected']) for o in out)}, "
+            f"KB-gap variable-ticks {sum(int(o['kb_gap']) for o in out)}"
+        )
+    return "\n".join(lines)
 
 
 def format_rates(rates: Sequence[Rate], planners: tuple[str, str] = PLANNERS) -> str:

@@ -10,6 +10,7 @@ their first different choice two runs are identical and a difference comes from 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -107,6 +108,33 @@ def run_situation(setup: Setup, planner: str, *, seed: int, ticks: int, params: 
         mind = human.observe(mind, state, events)
         out.ticks.append(record)
     return out
+
+
+ScriptedRobot = Callable[[WorldState, int], Action]  # (state, tick index) -> the robot's action
+
+
+def run_scripted(setup: Setup, robot: ScriptedRobot, *, seed: int, ticks: int) -> Run:
+    """The situation with a scripted robot instead of a planner (what-if runs: would a choice pay?)."""
+    layout = resolve_layout(setup.layout)
+    k = kitchen(layout)
+    state = setup.state(layout)
+    human = GreedyHuman(k, tie_break="fixed")
+    mind = HumanMind(with_stale(k.knowledge.initial(state), k.knowledge, setup.stale), held=state.human.holding)
+    out = Run("scripted", k)
+    for i in range(ticks):
+        h_action, mind = human.act(mind, state, make_rng(seed, "human", state.tick))
+        r_action = robot(state, i)
+        seen = k.knowledge.fov.visible(state.human.pos, state.human.facing, state.robot.pos)
+        record = Tick(state, h_action, r_action, mind.subtask, mind.kb, {}, seen)
+        state, record.events = step(layout, state, (h_action, r_action))
+        mind = human.observe(mind, state, record.events)
+        out.ticks.append(record)
+    return out
+
+
+def kb_gap_total(r: Run) -> int:
+    """KB-gap variable-ticks of the human over the run."""
+    return sum(r.kitchen.knowledge.gap(t.human_kb, t.state) for t in r.ticks)
 
 
 # --- what happened in a run ------------------------------------------------------------------------

@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from steakhouse.sim.behaviours import SCENARIO_NAMES, behaviour_rates, format_rates
+    from steakhouse.sim.behaviours import SCENARIO_NAMES, behaviour_rates, format_rates, format_waiting
 
     if args.seed < 0:
         print("steakhouse experiment: error: seed must be non-negative", file=sys.stderr)
@@ -72,4 +72,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.json:
         return _emit(json.dumps({r.scenario: r.to_json(planners) for r in rates}, indent=2))
-    return _emit(format_rates(rates, planners))
+    text = format_rates(rates, planners)
+    if "wait_for_steak" in (args.scenario or SCENARIO_NAMES):
+        text += "\n\n" + format_waiting()
+    return _emit(text)
