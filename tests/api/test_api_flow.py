@@ -159,6 +159,8 @@ def test_pages_and_health(live: LiveServer) -> None:
     with live.client() as http:
         health = http.get("/healthz").json()  # also names the instance and its live trials
         assert health["status"] == "ok" and health["live_trials"] == 0
+        assert health["planner_decisions"] == health["planner_fallbacks"] == 0  # no trial has ticked yet
+        assert health["planner_fallback_rate"] is None
         assert http.get("/docs").status_code == 200
         assert http.get("/study/nope").status_code == 404
         page = http.get("/study/paper_2x2")

@@ -227,6 +227,8 @@ def test_admin_live_view_gets_the_full_state_on_its_own_socket(ws_server: LiveSe
         assert full["planner"] == "greedy" and full["robot"] is not None
         assert full["state"]["agents"][1]["pos"] == full["robot"]["pos"]
         assert "kb" in full and "kb_gap" in full and "fov" in full
+        rate = full["instance_fallback_rate"]  # the whole server's recent share of fallback moves
+        assert rate is None or 0.0 <= rate <= 1.0
         assert_masked(frame, 120.0)
         await admin.send('{"type":"subtask","name":"pickup_meat"}')
         assert (await recv_type(admin, "error"))["code"] == "read_only"

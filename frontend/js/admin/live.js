@@ -60,7 +60,7 @@ export async function showLive(app, trialId) {
       truth: frame.truth ?? null, // computed by the server's perception code
       belief: frame.robot_info?.belief ?? null,
       actual: frame.human?.subtask ?? null,
-      latency: latency.summary(hasLatency ? frame.planner_ms : undefined, frame.fallback),
+      latency: { ...latency.summary(hasLatency ? frame.planner_ms : undefined, frame.fallback), instanceRate: frame.instance_fallback_rate },
     });
     status.textContent = `watching · tick ${frame.tick}`;
   }

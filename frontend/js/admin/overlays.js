@@ -46,7 +46,7 @@ export class Overlays {
 
   /**
    * info: [[label, value], ...]; kb, truth: {key: status} as the server sent them; belief: {subtask: p};
-   * actual: the human's subtask; latency: {now, p50, p95, misses, fallback}
+   * actual: the human's subtask; latency: {now, p50, p95, misses, fallback, instanceRate}
    */
   update({ info = [], kb = null, truth = null, belief = null, actual = null, latency = null }) {
     mount(this.infoBox, h("dl", { class: "kv" }, info.map(([k, v]) => [h("dt", {}, k), h("dd", {}, v)])));
@@ -132,6 +132,9 @@ export class Overlays {
         h("dd", {}, ms(latency.p95)),
         h("dt", {}, "deadline misses"),
         h("dd", {}, String(latency.misses ?? 0)),
+        // Every live trial on this server, over its last 1000 decisions: a loaded machine shows here.
+        h("dt", {}, "fallbacks, whole server"),
+        h("dd", { testid: "instance-fallback-rate" }, typeof latency.instanceRate === "number" ? `${(100 * latency.instanceRate).toFixed(1)} % of the last 1000 decisions` : "–"),
       ),
     );
   }

@@ -188,7 +188,8 @@ class TrialLifecycle:
 
     def broadcast(self, live: LiveTrial, *, lateness_ms: float | None) -> None:
         if self.watchers.watched(live.trial_id):
-            self.watchers.send(live.trial_id, live.admin_frame(lateness_ms=lateness_ms))
+            rate = self.pool.fallbacks.recent_rate
+            self.watchers.send(live.trial_id, live.admin_frame(lateness_ms=lateness_ms, fallback_rate=rate))
 
     # -- the end -------------------------------------------------------------------------------
     async def finish(self, live: LiveTrial, status: str) -> None:

@@ -116,6 +116,7 @@ class LiveTrial:
             extra["pauses"] = ended_pauses
         if robot.deadline_miss:
             self.deadline_misses += 1
+        pool.fallbacks.record(robot.deadline_miss)
         row = runner.advance(human, robot, lateness_ms=lateness_ms, time_up=time_up, extra=extra)
         # Encoded now (str() for what JSON lacks: a planner's info may carry anything); the row
         # waits for the flush as one bytes object (json_text.fragment).
@@ -177,7 +178,8 @@ class LiveTrial:
         time_left = None if limit is None else max(0.0, limit - self.clock.elapsed_s)
         return self.runner.frame(status="done" if self.over else "running", time_left_s=time_left)
 
-    def admin_frame(self, *, lateness_ms: float | None) -> dict[str, Any]:
+    def admin_frame(self, *, lateness_ms: float | None, fallback_rate: float | None = None) -> dict[str, Any]:
+        """`fallback_rate`: the instance's recent planner fallback rate (every live trial's)."""
         return self.runner.admin_frame(
             trial_id=self.trial_id,
             status=self.status,
@@ -187,6 +189,7 @@ class LiveTrial:
                 "deadline_misses": self.deadline_misses,
                 "connected": self.conn is not None,
                 "tick_hz": self.runtime.tick_hz,
+                "instance_fallback_rate": fallback_rate,
                 **self.last_decision,
             },
         )

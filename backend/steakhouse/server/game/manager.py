@@ -392,7 +392,7 @@ class TrialManager:
             try:
                 live = self.live.get(trial_id)
                 if live is not None:
-                    conn.send(live.admin_frame(lateness_ms=None))
+                    conn.send(live.admin_frame(lateness_ms=None, fallback_rate=self.pool.fallbacks.recent_rate))
                 else:
                     status, last_tick = exists
                     conn.send({"type": "admin_status", "trial_id": trial_id, "status": status, "tick": last_tick})

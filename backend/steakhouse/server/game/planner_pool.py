@@ -45,6 +45,7 @@ from steakhouse.agents.registry import make_policy
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.seeding import make_rng
 from steakhouse.perception.fov import FovConfig
+from steakhouse.server.game.fallback_stats import FallbackStats
 from steakhouse.server.game.trial_runner import DecisionRequest, DecisionResult
 
 log = logging.getLogger(__name__)
@@ -213,6 +214,7 @@ class PlannerPool:
         self.nice = nice  # added to the server's niceness in each worker
         self.warm = warm  # built by every worker when it starts (set before start())
         self.restarts = 0
+        self.fallbacks = FallbackStats()  # every live trial's robot moves: answered or fallback
         self._ctx = multiprocessing.get_context("spawn")
         self._pool: list[_Worker] = []
         self._backlog: deque[_Job] = deque()
