@@ -134,10 +134,19 @@ def test_text_in_a_dv_is_an_error_but_booleans_are_proportions() -> None:
     assert {c.mean for c in result["completed"].descriptives} <= {0.0, 1.0 / 6, 2 / 6, 0.5, 1.0}
 
 
-def test_a_single_level_factor_is_refused() -> None:
+def test_a_single_level_factor_is_left_out_with_a_note() -> None:
     data = trials_frame()
     data = data[data["layout"] == "island_1"]
-    with pytest.raises(AnalysisInputError, match="'layout' has only the level"):
+    result = analyze(data, SPEC)
+    for dv in SPEC.dvs:
+        assert list(result[dv].effects) == ["planner"]
+        assert any("'layout' has one level ('island_1')" in note for note in result[dv].notes)
+
+
+def test_no_varying_factor_is_refused() -> None:
+    data = trials_frame()
+    data = data[(data["layout"] == "island_1") & (data["planner"] == "fov_aware")]
+    with pytest.raises(AnalysisInputError, match="'planner' has only the level"):
         analyze(data, SPEC)
 
 

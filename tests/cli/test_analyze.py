@@ -165,3 +165,26 @@ def test_bad_input_exits_1_with_a_reason(tmp_path: Path, trials_csv: Path) -> No
     assert unknown.returncode == 1 and "'speed' not in the data" in unknown.stderr
     same = run_cli("analyze", trials_csv, "--dv", "kb_gap_mean", "--within", "planner", "planner")
     assert same.returncode == 2 and "distinct" in same.stderr
+
+
+def test_one_level_factor_is_left_out_with_a_note(trials_csv: Path, tmp_path: Path) -> None:
+    """The demo study fixes the planner (one level): `analyze --within planner layout` on its
+    export analyses layout alone and says why, instead of refusing."""
+    import pandas as pd
+
+    frame = pd.read_csv(trials_csv)
+    one_planner = tmp_path / "demo_like.csv"
+    frame[frame["planner"] == "fov_aware"].to_csv(one_planner, index=False)
+    out = run_cli_json("analyze", one_planner, *ARGS)
+    for result in out.values():
+        assert list(result["effects"]) == ["layout"]
+        assert result["within"] == ["layout"]
+        assert any("'planner' has one level ('fov_aware')" in note for note in result["notes"])
+    text = run_cli("analyze", one_planner, *ARGS)
+    assert text.returncode == 0, text.stderr
+    # Every factor constant: nothing to test, refused with the reason.
+    both = tmp_path / "one_cell.csv"
+    frame[(frame["planner"] == "fov_aware") & (frame["layout"] == "island_1")].to_csv(both, index=False)
+    proc = run_cli("analyze", both, *ARGS)
+    assert proc.returncode == 1
+    assert "has only the level" in proc.stderr

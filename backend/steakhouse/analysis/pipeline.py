@@ -32,6 +32,8 @@ class IncompleteDataError(AnalysisInputError):
 def prepare_all(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[dict[str, CellMeans], list[str]]:
     """Cell means for every DV, refusing (all DVs reported together) if any is incomplete."""
     data, notes = normalise(frame, spec)
+    spec, left_out = without_constant_factors(data, spec)
+    notes = [*notes, *left_out]
     prepared: dict[str, CellMeans] = {}
     refused: list[IncompleteSubjectsError] = []
     for dv in spec.dvs:
@@ -42,6 +44,20 @@ def prepare_all(frame: pd.DataFrame, spec: AnalysisSpec) -> tuple[dict[str, Cell
     if refused:
         raise IncompleteDataError(refused)
     return prepared, notes
+
+
+def without_constant_factors(data: pd.DataFrame, spec: AnalysisSpec) -> tuple[AnalysisSpec, list[str]]:
+    """A within factor with one level in the analysed rows (a study that fixes the planner, say)
+    has no effect to test: it is left out, and a note says so, as long as another factor varies.
+    With none varying the spec stays as it is, and cell_means refuses with the reason."""
+    constant = [f for f in spec.within if data[f].nunique() < 2]
+    if not constant or len(constant) == len(spec.within):
+        return spec, []
+    notes = [
+        f"Within factor {f!r} has one level ({data[f].iloc[0]!r}) in the analysed rows: left out of the model."
+        for f in constant
+    ]
+    return spec.model_copy(update={"within": [f for f in spec.within if f not in constant]}), notes
 
 
 def analyse_cells(cells: CellMeans, notes: list[str]) -> DvAnalysis:
@@ -93,7 +109,8 @@ class Analysis:
 def run(frame: pd.DataFrame, spec: AnalysisSpec) -> Analysis:
     prepared, notes = prepare_all(frame, spec)
     results = {dv: analyse_cells(cells, notes) for dv, cells in prepared.items()}
-    return Analysis(spec=spec, results=results, cells=prepared)
+    factors = next(iter(prepared.values())).factors if prepared else tuple(spec.within)
+    return Analysis(spec=spec.model_copy(update={"within": list(factors)}), results=results, cells=prepared)
 
 
 def analyze(frame: pd.DataFrame, spec: AnalysisSpec) -> dict[str, DvAnalysis]:
