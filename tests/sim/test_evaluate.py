@@ -17,6 +17,7 @@ from steakhouse.sim.evaluate import (
     Pair,
     compare,
     evaluate,
+    evaluate_variants,
     format_evaluation,
     load_protocol,
     planned_episodes,
@@ -205,3 +206,22 @@ def test_cli_errors_are_messages(
 def test_cli_refuses_a_bad_protocol(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["experiment", "evaluate", "--split", "dev", "--protocol", str(tmp_path / "none.toml")]) == 2
     assert "no protocol file" in capsys.readouterr().err
+
+
+def test_variants_share_one_baseline_and_match_evaluate(small: Path) -> None:
+    protocol = load_protocol(small)
+    plain, stale = evaluate_variants(
+        "dev", [("fov_aware", {}), ("fov_aware", {"stale_subtasks": 2})], 2, protocol=protocol, params=FAST
+    )
+    assert (plain.planner, stale.planner) == ("fov_aware", "fov_aware[stale_subtasks=2]")
+    assert plain.to_json() == evaluate("dev", 2, protocol=protocol, params=FAST).to_json()
+    for a, b in zip(plain.pairs["tiny"], stale.pairs["tiny"], strict=True):
+        assert a.baseline is b.baseline  # one baseline run serves every variant
+    with pytest.raises(ValueError, match="no planner variants"):
+        evaluate_variants("dev", [], protocol=protocol)
+
+
+def test_cli_refuses_an_unknown_human(small: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["experiment", "evaluate", "--split", "dev", "--protocol", str(small), "--human", "nobody"]) == 2
+    err = capsys.readouterr().err
+    assert "nobody" in err and "Traceback" not in err

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from steakhouse.agents.humans import GREEDY, HumanSpec
 from steakhouse.domain.layout import Layout, available_layouts, generate_layout
 from steakhouse.repo import REPO_ROOT
 from steakhouse.sim.episode import EpisodeResult
@@ -209,7 +210,7 @@ def summarise_pairs(pairs: Sequence[Pair]) -> dict[str, Any]:
 @dataclass(frozen=True)
 class Evaluation:
     split: str
-    planner: str  # the FOV-aware side ("fov_aware", or an extension such as "fov_aware_kbcost")
+    planner: str  # the FOV-aware side: "fov_aware", an extension ("fov_aware_kbcost"), a variant_label
     baseline: str
     pairs: dict[str, list[Pair]]  # set name -> its pairs, in protocol order
 
@@ -256,32 +257,83 @@ def evaluate(
     planner: str = "fov_aware",
     baseline: str = "baseline",
     params: dict[str, Any] | None = None,
+    human: HumanSpec = GREEDY,
     clock: Callable[[], float] | None = None,
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[EpisodeResult], None] | None = None,
 ) -> Evaluation:
     """Run `split` of the protocol: each set's kitchens × its first `runs` episode seeds (all of
-    them by default), `planner` and `baseline` on the same seeds with the same `params`; every
+    them by default), `planner` and `baseline` on the same seeds with the same `params`, against
+    the simulated `human` (agents/humans/; the greedy model by default); every
     episode of the split in one sweep (runner.map_ordered: `workers` local processes or the Dask
     cluster at `scheduler`), so no worker idles between sets or planners."""
+    (ev,) = evaluate_variants(
+        split,
+        [(planner, {})],
+        runs,
+        protocol=protocol,
+        baseline=baseline,
+        params=params,
+        human=human,
+        clock=clock,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+    )
+    return ev
+
+
+def variant_label(planner: str, extra: dict[str, Any]) -> str:
+    """`fov_aware`, or `fov_aware[stale_subtasks=2]` for a variant with its own parameters."""
+    return planner + (f"[{','.join(f'{k}={v}' for k, v in sorted(extra.items()))}]" if extra else "")
+
+
+def evaluate_variants(
+    split: str,
+    variants: Sequence[tuple[str, dict[str, Any]]],
+    runs: int | None = None,
+    *,
+    protocol: Protocol | None = None,
+    baseline: str = "baseline",
+    params: dict[str, Any] | None = None,
+    human: HumanSpec = GREEDY,
+    clock: Callable[[], float] | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: Callable[[EpisodeResult], None] | None = None,
+) -> list[Evaluation]:
+    """`evaluate` for several FOV-aware-side variants (planner, its own parameters over `params`)
+    against one baseline run (with `params`), all in one sweep: how a parameter is chosen on dev."""
+    if not variants:
+        raise ValueError("no planner variants to evaluate")
     protocol = protocol or load_protocol()
     sets = protocol.split_sets(split)
-    configs = (make_config(planner, params), make_config(baseline, params))
+    configs = [make_config(baseline, params, human=human)]
+    configs += [make_config(name, {**(params or {}), **x}, human=human) for name, x in variants]
     batches = []  # (set, config index, its jobs)
     for s in sets:
         kitchens, n = s.kitchens(), _runs(s, runs)
         batches += [(s.name, i, episode_jobs(kitchens, c, n, s.seed, clock)) for i, c in enumerate(configs)]
-    results = iter(
-        map_ordered(
-            run_one, [j for *_, jobs in batches for j in jobs], workers=workers, scheduler=scheduler, progress=progress
+    jobs = [j for *_, js in batches for j in js]
+    results = iter(map_ordered(run_one, jobs, workers=workers, scheduler=scheduler, progress=progress))
+    played: dict[str, list[list[EpisodeResult]]] = {s.name: [[] for _ in configs] for s in sets}
+    for name, i, js in batches:
+        played[name][i] = [next(results) for _ in js]
+    return [
+        Evaluation(
+            split,
+            variant_label(planner, extra),
+            baseline,
+            {name: _pair_up(name, eps[v + 1], eps[0]) for name, eps in played.items()},
         )
-    )
-    played: dict[str, list[list[EpisodeResult]]] = {s.name: [[], []] for s in sets}
-    for name, i, jobs in batches:
-        played[name][i] = [next(results) for _ in jobs]
-    pairs = {name: _pair_up(name, fov, base) for name, (fov, base) in played.items()}
-    return Evaluation(split, planner, baseline, pairs)
+        for v, (planner, extra) in enumerate(variants)
+    ]
+
+
+def planned_variant_episodes(protocol: Protocol, split: str, n_variants: int, runs: int | None = None) -> int:
+    """How many episodes `evaluate_variants` runs (the baseline once), for a progress bar."""
+    return planned_episodes(protocol, split, runs) // 2 * (1 + n_variants)
 
 
 # --- text ----------------------------------------------------------------------------------------
@@ -349,8 +401,11 @@ __all__ = [
     "Protocol",
     "compare",
     "evaluate",
+    "evaluate_variants",
     "format_evaluation",
     "load_protocol",
     "planned_episodes",
+    "planned_variant_episodes",
     "summarise_pairs",
+    "variant_label",
 ]

@@ -28,6 +28,15 @@ human what it did gains in its own value. The baseline's modelled human perceive
 its `human_next` is None and its values are those of the world (it picks, on the world, by
 the rule's fixed order).
 
+With `stale_subtasks` k > 1 (an option; k = 1 is the above, the paper's) the human's next k
+empty-handed choices, and its carries between them, are made on its rolled-out KB (the greedy
+rule's first option after the first choice, as in the world); the KB of a station becomes the
+world's only when the human reaches that station in the look-ahead (the FOV model's sure case: it
+faces what it works at; what it would glimpse on the way is not modelled), and an errand that
+finds nothing to do there (no steak, nothing chopped) is chosen again with what it saw. So a
+stale belief costs what it causes (a wasted trip, an object set on a counter) as task cost, never
+through the KB-gap measure. The value's key then holds the rolled-out KB.
+
 Positions enter only through the first leg of each agent, so the value is cached by the abstract
 state plus both positions; the KB enters the key only through `human_next` (a few subtask names,
 not the whole KB). The cache lives as long as the planner (one per kitchen and config).
@@ -48,7 +57,12 @@ from steakhouse.perception.knowledge import board_status, grill_status, sink_sta
 CACHE_LIMIT = 200_000
 
 
-def _key(state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None) -> tuple:
+def _key(
+    state: WorldState,
+    human_subtask: str | None,
+    human_next: tuple[str, ...] | None,
+    human_kb: tuple[str, ...] | None = None,
+) -> tuple:
     """What an abstract value depends on (and nothing else: a cached value never depends on history)."""
     h, r = state.agents
     return (
@@ -61,6 +75,7 @@ def _key(state: WorldState, human_subtask: str | None, human_next: tuple[str, ..
         r.pos,
         r.holding,
         human_subtask,
+        human_kb,
         human_next,
     )
 
@@ -72,6 +87,8 @@ class _Agent:
     subtask: str | None
     free_at: int
     then: str | None = None  # the next empty-handed choice, made on the KB (human only)
+    kb: list[str] | None = None  # the human's stale KB while it still chooses on it (stale_subtasks > 1)
+    stale: int = 0  # empty-handed choices after `then` still made on `kb`
 
 
 class AbstractValuer:
@@ -89,6 +106,9 @@ class AbstractValuer:
         self.slot: dict[Pos, int] = {
             p: i for ch in (tiles.GRILL, tiles.BOARD, tiles.SINK) for i, p in enumerate(layout.positions(ch))
         }
+        # Each station's KB variable, and its kind (what the human sees when it reaches it).
+        self.var_of: dict[Pos, int] = {v.pos: i for i, v in enumerate(kitchen.knowledge.vars) if v.pos is not None}
+        self.kind_of: dict[Pos, str] = {v.pos: v.kind for v in kitchen.knowledge.vars if v.pos is not None}
         self.cache: dict[tuple, float] = {}
         self.plans: dict[tuple, str] = {}
         self._legs: dict[tuple, tuple[Pos, int] | None] = {}
@@ -118,14 +138,22 @@ class AbstractValuer:
         # steakhouse/_native.py); the caches start empty: they hold pure functions of their keys.
         return (AbstractValuer, (self.k, self.cfg))
 
-    def value(self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None = None) -> float:
-        key = _key(state, human_subtask, human_next)
+    def value(
+        self,
+        state: WorldState,
+        human_subtask: str | None,
+        human_next: tuple[str, ...] | None = None,
+        human_kb: tuple[str, ...] | None = None,
+    ) -> float:
+        """V(s'); `human_kb` (the human's rolled-out KB) only with stale_subtasks > 1: its later
+        choices are made on it too (see the module docstring)."""
+        key = _key(state, human_subtask, human_next, human_kb)
         found = self.cache.get(key)
         if found is not None:
             self.hits += 1
             return found
         self.evals += 1
-        best, plan = self._search(state, human_subtask, human_next)
+        best, plan = self._search(state, human_subtask, human_next, human_kb)
         if len(self.cache) >= CACHE_LIMIT:
             self.cache.clear()
             self.plans.clear()
@@ -186,7 +214,11 @@ class AbstractValuer:
         return holding if gives == "" else gives
 
     def _search(
-        self, state: WorldState, human_subtask: str | None, human_next: tuple[str, ...] | None
+        self,
+        state: WorldState,
+        human_subtask: str | None,
+        human_next: tuple[str, ...] | None,
+        human_kb: tuple[str, ...] | None,
     ) -> tuple[float, str]:
         r = state.robot
         statuses = self._statuses(state.grills, state.boards, state.sinks)
@@ -194,7 +226,10 @@ class AbstractValuer:
         # The human picks at random among equally valuable next subtasks: a robot subtask is
         # worth its mean over them (the robot does not know which the human will pick).
         nexts: tuple[str | None, ...] = human_next or (None,)
-        scored = [(sum(self._simulate(state, human_subtask, n, c) for n in nexts) / len(nexts), c) for c in candidates]
+        scored = [
+            (sum(self._simulate(state, human_subtask, n, c, human_kb) for n in nexts) / len(nexts), c)
+            for c in candidates
+        ]
         return max(scored) if scored else (0.0, "place_on_counter")
 
     # -- the look-ahead -------------------------------------------------------------------------
@@ -239,11 +274,19 @@ class AbstractValuer:
         return True
 
     def _simulate(
-        self, state: WorldState, human_subtask: str | None, human_next: str | None, robot_first: str
+        self,
+        state: WorldState,
+        human_subtask: str | None,
+        human_next: str | None,
+        robot_first: str,
+        human_kb: tuple[str, ...] | None = None,
     ) -> float:
         cfg, lay = self.cfg, self.k.layout
         h, r = state.agents
-        agents = [_Agent(h.pos, h.holding, human_subtask, 0, human_next), _Agent(r.pos, r.holding, robot_first, 0)]
+        human = _Agent(h.pos, h.holding, human_subtask, 0, human_next)
+        if human_kb is not None and cfg.stale_subtasks > 1:
+            human.kb, human.stale = list(human_kb), cfg.stale_subtasks - 1
+        agents = [human, _Agent(r.pos, r.holding, robot_first, 0)]
         # Grill contents as absolute ready times; boards and sinks as counts.
         cook = lay.cook_time
         ready: list[int | None] = [None if g is None else max(0, cook - g) for g in state.grills]
@@ -267,6 +310,8 @@ class AbstractValuer:
                 # The human's first free choice is the one it made on its KB (possibly stale:
                 # a redundant trip); from then on its KB matches the world.
                 name, a.then = a.then, None
+            elif a.kb is not None:
+                name = self._stale_choice(a)
             else:
                 grills_now = tuple([None if x is None else cook - max(0, x - t) for x in ready])
                 key = (grills_now, tuple(boards), tuple(sinks), a.holding, other.holding, who)
@@ -285,6 +330,13 @@ class AbstractValuer:
             arrive = t + dist + 1
             a.pos = self.access.get(target, a.pos)
             gain, arrive = self._apply(name, a, arrive, target, ready, boards, sinks)
+            if a.kb is not None and target in self.var_of:
+                # The human sees the station it reached: its KB of it is the world's from now on.
+                a.kb[self.var_of[target]] = self._seen(target, arrive, ready, boards, sinks)
+                if gain is None:
+                    # A stale errand (no steak, nothing chopped): having seen why, it chooses again.
+                    a.free_at = arrive
+                    continue
             if gain is None:
                 # Nothing to do there yet (a steak not on the grill, garnish not chopped): wait in
                 # place until the partner's next completion, then try again.
@@ -301,6 +353,28 @@ class AbstractValuer:
             a.free_at = arrive
             completed += 1
         return value
+
+    def _stale_choice(self, a: _Agent) -> str:
+        """The human's next subtask on its stale KB (the greedy rule's first option, as `_choose`);
+        an empty-handed choice uses up one of its stale choices, and after the last its KB is the
+        world's again."""
+        kb = a.kb if a.kb is not None else []
+        options = subtask_options(self.k, tuple(kb), a.holding, kb[-1], None)
+        if a.holding is None:
+            a.stale -= 1
+            if a.stale <= 0:
+                a.kb = None
+        return options[0] if options else "place_on_counter"
+
+    def _seen(self, target: Pos, t: int, ready: list[int | None], boards: list, sinks: list) -> str:
+        """The status of the station at `target` at time t in the look-ahead (as KnowledgeModel's)."""
+        i, kind, lay = self.slot[target], self.kind_of[target], self.k.layout
+        if kind == "grill":
+            x = ready[i]
+            return grill_status(None if x is None else lay.cook_time - max(0, x - t), lay.cook_time)
+        if kind == "board":
+            return board_status(boards[i], lay.chop_time)
+        return sink_status(sinks[i], lay.wash_time)
 
     def _choose(
         self, grills: tuple, boards: list, sinks: list, holding: str | None, partner: str | None, who: int

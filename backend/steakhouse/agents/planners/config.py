@@ -65,6 +65,14 @@ class PlannerConfig(BaseModel):
         "at a rolled-out state s' (0 = the paper's V, Eq. 2; the planner fov_aware_kbcost sets 2, the time cost "
         "of a 10-step redundant trip); the baseline's modelled KB is never wrong, so it never pays it",
     )
+    stale_subtasks: int = Field(
+        1,
+        ge=1,
+        le=6,
+        description="the modelled human's next k subtask choices in the abstract look-ahead are made on its "
+        "rolled-out KB (updated only by the stations it reaches), so a stale belief costs the redundant trips it "
+        "causes; 1 = the paper (the KB aligns with the world once the next subtask is chosen)",
+    )
     plan_margin: float = Field(0.5, ge=0, description="Q gain needed to deviate from the plan's next step")
     belief_threshold: float = Field(0.2, ge=0, lt=1, description="subtasks below this belief are not rolled out")
     belief_floor: float = Field(0.01, gt=0, lt=0.5, description="least belief a feasible subtask keeps")

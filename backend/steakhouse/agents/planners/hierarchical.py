@@ -44,6 +44,11 @@ variants by `--param`); no figure is kept here, so none goes stale:
 - The abstract search is a greedy look-ahead over subtask completions with precomputed
   distances, not a bounded A* over a dense abstract MDP (abstract.py), so it needs no
   preparation and little memory.
+- `stale_subtasks` k (default 1, the paper's abstraction: the KB aligns with the world once the
+  human's next subtask is chosen) is an option: with k > 1 the modelled human makes its next k
+  subtask choices in the look-ahead on its rolled-out KB, seeing only the stations it reaches
+  (abstract.py), so a stale belief costs the redundant trips it causes, as task cost, never as
+  the KB-gap measure. Its default is decided on the dev split (docs/results/stale-subtasks-dev.md).
 
 An extension, not the paper's and never the default: `kb_gap_cost` λ (planner
 `fov_aware_kbcost`, λ = 2) charges V(s') for each KB variable the modelled human has wrong at s'
@@ -171,6 +176,7 @@ class HierarchicalPlanner:
         over = Budget(seconds, budget.clock if budget else None).deadline()
         n_rounds = min(cfg.n_rollouts, budget.max_rollouts) if budget and budget.max_rollouts else cfg.n_rollouts
         hits0, evals0 = self.valuer.hits, self.valuer.evals
+        stale = self.fov_aware and cfg.stale_subtasks > 1  # the baseline's modelled KB is the world
         rounds = 0
         plan = self.valuer.plan(state, believed[0][0])
         q = np.full(len(ACTIONS), -np.inf)
@@ -191,7 +197,7 @@ class HierarchicalPlanner:
                         k, cfg, state, memory.kb, not self.fov_aware, name, [first, *cont], plan, shared, self._steps
                     )
                     then = self._next_choice(end) if self.fov_aware else None
-                    v = self.valuer.value(end.state, end.subtask, then)
+                    v = self.valuer.value(end.state, end.subtask, then, end.kb.values if stale else None)
                     if cfg.kb_gap_cost:
                         v -= cfg.kb_gap_cost * k.knowledge.gap(end.kb, end.state)
                     round_q[ai] += weight * (end.reward + end.discount * v)

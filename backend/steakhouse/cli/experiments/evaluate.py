@@ -9,8 +9,15 @@ import json
 import sys
 from pathlib import Path
 
-from steakhouse.cli.experiments.common import add_sweep_options, positive_int, progress_bar
-from steakhouse.cli.simulate import _emit, parse_param
+from steakhouse.cli.experiments.common import (
+    add_human_options,
+    add_sweep_options,
+    human_from_args,
+    positive_int,
+    progress_bar,
+)
+from steakhouse.cli.params import parse_param
+from steakhouse.cli.simulate import _emit
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,6 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="planner parameter for both planners (repeatable)",
     )
+    add_human_options(e)
     e.add_argument("--json", action="store_true", help="JSON: per set and pooled, every measure's statistics")
     e.set_defaults(func=run)
 
@@ -58,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         protocol = load_protocol(args.protocol)
         total = planned_episodes(protocol, args.split, args.runs)
+        human = human_from_args(args)
     except ValueError as exc:
         return _error(str(exc))
     try:
@@ -68,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
                 protocol=protocol,
                 planner=args.planner,
                 params=dict(args.param),
+                human=human,
                 workers=args.workers,
                 scheduler=args.scheduler,
                 progress=progress,
