@@ -126,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
                 return _problem("--base needs --admin-token or STEAKHOUSE_ADMIN_TOKEN (to download the export)", 2)
             result = play(args.base, token)
     except (PilotError, AnalysisInputError, OSError) as exc:
+        bar.close()  # first: the bar's line has no newline, and the cause must get a line of its own
         return _problem(str(exc), 1)
     finally:
         bar.close()

@@ -185,47 +185,52 @@ const PILOT_POLL_MS = 2000;
 function pilotPanel(slug) {
   const n = h("input", { type: "number", min: 2, max: 200, value: 12, testid: "pilot-n", "aria-label": "participants" });
   const seed = h("input", { type: "number", min: 0, value: 0, testid: "pilot-seed", "aria-label": "seed" });
-  const status = h("p", { class: "message", role: "status", testid: "pilot-status" });
+  const status = h("p", { class: "pilot-status", role: "status", testid: "pilot-status" });
   const body = h("div", { testid: "pilot-results" });
   const run = h("button", { testid: "pilot-run" }, "Run pilot");
+  // The status line's look says how it went: info while running or done, an error in red.
+  const say = (text, kind) => {
+    status.textContent = text;
+    status.dataset.kind = kind;
+  };
   async function poll(id) {
     const pilot = await adminApi.get(`/api/admin/pilots/${encodeURIComponent(id)}`);
     if (pilot.status === "running") {
-      status.textContent = `Running: ${pilot.participants_done}/${pilot.n} model participants done…`;
-      setTimeout(() => poll(id).catch((err) => (status.textContent = err.message)), PILOT_POLL_MS);
+      run.disabled = true;
+      say(`Running: ${pilot.participants_done}/${pilot.n} model participants done…`, "info");
+      setTimeout(() => poll(id).catch((err) => say(err.message, "error")), PILOT_POLL_MS);
       return;
     }
     run.disabled = false;
     if (pilot.status === "failed") {
-      status.textContent = `The pilot failed: ${pilot.error ?? "unknown error"}`;
+      say(`The pilot failed: ${pilot.error ?? "unknown error"}`, "error");
       return;
     }
-    status.textContent = `Pilot of ${pilot.n} model participants (seed ${pilot.seed}): model of the human, not people.`;
-    const q = pilot.quality;
-    const quality = q
-      ? h(
-          "p",
-          { class: q.estimate ? "muted" : "message", testid: "pilot-quality" },
-          `Deadline misses ${(100 * (q.deadline_miss_rate ?? NaN)).toFixed(2)} %, trials completed ` +
-            `${(100 * (q.completion_rate ?? NaN)).toFixed(1)} % (${q.clock} clock). ` +
-            (q.estimate ? "An estimate under the model participants." : `Not an estimate: ${q.problems.join("; ")}.`),
-        )
-      : null;
+    say(`Pilot of ${pilot.n} model participants (seed ${pilot.seed}): model of the human, not people.`, "done");
     const report = h("button", { class: "secondary", testid: "pilot-report" }, "Open the pilot's report");
     report.onclick = openReport(report, `/api/admin/pilots/${encodeURIComponent(id)}/report.html`);
-    mount(body, quality, h("p", {}, report), dvBlocks(dvResults(pilot), null));
+    mount(body, h("p", {}, report), dvBlocks(dvResults(pilot), null));
+  }
+  const list = `/api/admin/studies/${encodeURIComponent(slug)}/pilots`;
+  /** This server's latest pilot of the study (a reload finds the running one and its progress). */
+  async function resume() {
+    const [latest] = await adminApi.get(list);
+    if (latest) await poll(latest.pilot_id);
   }
   run.onclick = async () => {
     run.disabled = true;
-    status.textContent = "Starting the pilot…";
+    say("Starting the pilot…", "info");
     try {
-      const pilot = await adminApi.post(`/api/admin/studies/${encodeURIComponent(slug)}/pilots`, { n: Number(n.value), seed: Number(seed.value) });
+      const pilot = await adminApi.post(list, { n: Number(n.value), seed: Number(seed.value) });
       await poll(pilot.pilot_id);
     } catch (err) {
       run.disabled = false;
-      status.textContent = err.message;
+      // 422 before anything started: the reason the pilot cannot run (checked by the server).
+      say(err instanceof ApiError && err.status === 422 && typeof err.body?.detail === "string" ? `Cannot run a pilot: ${err.body.detail}` : err.message, "error");
+      if (err instanceof ApiError && err.status === 409) resume().catch(() => {});
     }
   };
+  resume().catch((err) => say(err.message, "error"));
   return h(
     "div",
     { class: "pilot", testid: "pilot" },

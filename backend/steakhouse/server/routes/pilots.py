@@ -1,12 +1,14 @@
 """Simulated pilots of a study, from the dashboard (model participants, never the real data).
 
     POST /api/admin/studies/{slug}/pilots   {"n": 12, "seed": 0}  → 202 the pilot (status running)
+    GET  /api/admin/studies/{slug}/pilots   → this server's pilots of the study, newest first
     GET  /api/admin/pilots/{pilot_id}                              → status, progress, results
     GET  /api/admin/pilots/{pilot_id}/report.html                  → the report (plots inlined)
 
 The pilot runs `steakhouse pilot` in a child process on a server of its own (services/pilots.py);
 its results have the shape of the study analysis (`results`: DV → ANOVA), so the dashboard shows
-the two side by side. 409 while another pilot runs.
+the two side by side. 409 while another pilot runs; 422, before anything starts, when the study
+cannot be piloted (not in the studies folder the pilot's server reads, or nothing varies).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from steakhouse.server.deps import SessionDep, require_admin
 from steakhouse.server.routes.exports import NO_STORE
 from steakhouse.server.schemas.errors import error_responses
 from steakhouse.server.schemas.types import JsonInt
-from steakhouse.server.services.pilots import MAX_N, Pilot, PilotBusy, PilotRunner
+from steakhouse.server.services.pilots import MAX_N, Pilot, PilotBusy, PilotRunner, pilot_problem
 from steakhouse.store import studies as study_store
 
 router = APIRouter(
@@ -76,11 +78,20 @@ async def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner:
     # loop: as a plain def this route answered 500); the database lookup goes to a thread.
     if await asyncio.to_thread(study_store.get_study, session, slug=slug) is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}")
+    problem = await asyncio.to_thread(pilot_problem, slug, runner.settings)
+    if problem is not None:  # checked before starting: the child would fail after a minute with it
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=problem)
     try:
         pilot = runner.start(slug, n=body.n, seed=body.seed)
     except PilotBusy as exc:
         raise HTTPException(status.HTTP_409_CONFLICT, detail=str(exc)) from None
     return PilotPublic(**pilot.public())
+
+
+@router.get("/studies/{slug}/pilots", response_model=list[PilotPublic], responses=error_responses(422))
+def list_pilots(slug: str, runner: RunnerDep) -> list[PilotPublic]:
+    """This server's pilots of the study, newest first: a reloaded dashboard shows the running one."""
+    return [PilotPublic(**pilot.public()) for pilot in runner.of_study(slug)]
 
 
 @router.get("/pilots/{pilot_id}", response_model=PilotPublic, responses=error_responses(404, 422))

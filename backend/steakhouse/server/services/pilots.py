@@ -88,6 +88,10 @@ class PilotRunner:
     def running(self) -> Pilot | None:
         return next((p for p in self.pilots.values() if p.status == "running"), None)
 
+    def of_study(self, study: str) -> list[Pilot]:
+        """This server's pilots of `study`, newest first (a reloaded dashboard finds its own)."""
+        return [p for p in reversed(self.pilots.values()) if p.study == study]
+
     def start(self, study: str, *, n: int, seed: int) -> Pilot:
         with self._lock:
             if self.running() is not None:
@@ -162,6 +166,40 @@ async def _read_all(stream: asyncio.StreamReader | None) -> str:
     return "" if stream is None else (await stream.read()).decode("utf-8", errors="replace")
 
 
+# A tqdm bar, which the child leaves without a newline: a message printed after it shares its line.
+_BAR = re.compile(r"[^\r\n]*?\d+%\|[^|\r\n]*\|[^\]\r\n]*\]")
+
+
 def _last_lines(text: str, n: int = 5) -> str:
-    lines = [line for line in re.split(r"[\r\n]+", text) if line.strip() and "%|" not in line]
+    """The child's last messages on stderr, its progress bars cut out (not the lines they share:
+    the cause of a failure is printed right after the bar, on its line)."""
+    lines = [line.strip() for line in re.split(r"[\r\n]+", _BAR.sub("", text)) if line.strip()]
     return "\n".join(lines[-n:])
+
+
+def pilot_problem(slug: str, settings: Settings) -> str | None:
+    """Why a pilot of `slug` cannot run, found before starting one (the child would fail after a
+    minute with the same reason): its config must be in the studies folder the child reads, and
+    some within factor must vary for the analysis to compare anything."""
+    from steakhouse.agents.registry import planner_names
+    from steakhouse.domain.layout import LayoutError, available_layouts
+    from steakhouse.study.check import load_study_dir
+    from steakhouse.study.errors import StudyError
+
+    directory = settings.studies_dir
+    try:
+        layouts = available_layouts(settings.layouts_dir)
+        studies = load_study_dir(directory, layout_names=layouts, planner_names=planner_names())
+    except (StudyError, LayoutError, OSError) as exc:
+        return f"the study configs in {directory} do not load: {exc}"
+    config = next((c.config for c in studies if c.config.slug == slug), None)
+    if config is None:
+        return (
+            f"study {slug!r} is not in {directory}, where the pilot's own server reads its studies "
+            "(a config loaded from the dashboard only lives in the database)"
+        )
+    levels = {"planner": config.factors.planner, "layout": config.factors.layout}
+    if all(len(found) < 2 for found in levels.values()):
+        fixed = ", ".join(f"{name} = {found[0]!r}" for name, found in levels.items())
+        return f"study {slug!r} varies neither planner nor layout ({fixed}): a pilot has nothing to compare"
+    return None
