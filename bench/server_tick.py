@@ -28,6 +28,7 @@ measures all of it (its "server CPU per tick"). Nothing here is asserted.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import pickle
@@ -62,6 +63,7 @@ def probe(layout_name: str, trials: int, ticks: int) -> dict[str, Any]:
     policy = make_policy("greedy", k, {})
     flush_every = max(1, round(FLUSH_INTERVAL_S * HZ))
     runners = [TrialRunner(k, seed=seed, max_ticks=ticks) for seed in range(trials)]
+    gc.freeze()  # as the server does once it has started (manager.tune_for_latency)
     picks = np.random.default_rng(0)
     spent = dict.fromkeys(PARTS, 0.0)
     clock = time.thread_time

@@ -14,6 +14,7 @@ with `kind`, `status` and progress numbers, so a client need not parse the strin
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 from steakhouse.domain import tiles
@@ -24,15 +25,38 @@ from steakhouse.perception.fov import FovTable
 from steakhouse.perception.knowledge import world_dict
 
 _STATION_KINDS = {tiles.GRILL: "grill", tiles.BOARD: "board", tiles.SINK: "sink"}
+TileTable = dict[Pos, tuple[str, str | None, int]]  # pos -> (tile, station kind or None, index)
+
+
+@lru_cache(maxsize=64)
+def _tile_table(layout: Layout) -> TileTable:
+    """Per position of the grid: its tile, its station kind (None if it is not a grill, board or
+    sink) and its index among that kind's stations. A frame looks up tens of tiles every tick
+    of every trial; the layout never changes, so this is worked out once."""
+    table: TileTable = {}
+    for y in range(layout.height):
+        for x in range(layout.width):
+            ch = layout.tile((x, y))
+            kind = _STATION_KINDS.get(ch)
+            table[(x, y)] = (ch, kind, layout.positions(ch).index((x, y)) if kind else -1)
+    return table
+
+
+def _tile_info(layout: Layout, pos: Pos, table: TileTable | None = None) -> tuple[str, str | None, int]:
+    # Callers with many tiles pass the table: the cache lookup hashes the whole Layout.
+    found = (table if table is not None else _tile_table(layout)).get(pos)
+    return found if found is not None else (layout.tile(pos), None, -1)  # off the grid
 
 
 def station_state(layout: Layout, state: WorldState, pos: Pos) -> dict[str, Any] | None:
     """The state of the grill, board or sink at `pos` (None for other tiles)."""
-    ch = layout.tile(pos)
-    kind = _STATION_KINDS.get(ch)
+    _, kind, i = _tile_info(layout, pos)
     if kind is None:
         return None
-    i = layout.positions(ch).index(pos)
+    return _station(layout, state, kind, i)
+
+
+def _station(layout: Layout, state: WorldState, kind: str, i: int) -> dict[str, Any]:
     if kind == "grill":
         cooked, total = state.grills[i], layout.cook_time
         status = "empty" if cooked is None else ("ready" if cooked >= total else "cooking")
@@ -55,10 +79,11 @@ def station_object(station: dict[str, Any]) -> str | None:
     return f"{station['kind']}:{status}"
 
 
-def tile_entry(layout: Layout, state: WorldState, pos: Pos) -> dict[str, Any]:
-    entry: dict[str, Any] = {"pos": [pos[0], pos[1]], "tile": layout.tile(pos), "object": None}
-    station = station_state(layout, state, pos)
-    if station is not None:
+def tile_entry(layout: Layout, state: WorldState, pos: Pos, table: TileTable | None = None) -> dict[str, Any]:
+    ch, kind, i = _tile_info(layout, pos, table)
+    entry: dict[str, Any] = {"pos": [pos[0], pos[1]], "tile": ch, "object": None}
+    if kind is not None:
+        station = _station(layout, state, kind, i)
         entry["object"] = station_object(station)
         entry["station"] = station
     else:
@@ -101,6 +126,7 @@ def participant_frame(
     """
     shown = visible_tiles(fov, state)
     in_view = set(shown)
+    table = _tile_table(layout)
     robot = state.robot
     frame: dict[str, Any] = {
         "type": "frame",
@@ -111,7 +137,7 @@ def participant_frame(
         "human": agent_entry(state.human, human_subtask),
         # The robot's plan is never shown: `subtask` stays null even when the robot is in view.
         "robot": agent_entry(robot, None) if robot.pos in in_view else None,
-        "visible": [tile_entry(layout, state, p) for p in shown],
+        "visible": [tile_entry(layout, state, p, table) for p in shown],
         "orders_left": state.orders_left,
         "delivered": state.delivered,
         "subtasks": available(state.human.holding) if offered is None else offered,
@@ -140,6 +166,7 @@ def admin_frame(
 ) -> dict[str, Any]:
     """The full state for the admin live view: every tile, both agents, the participant's FOV."""
     every = [(x, y) for y in range(layout.height) for x in range(layout.width)]
+    table = _tile_table(layout)
     frame: dict[str, Any] = {
         "type": "admin_frame",
         "trial_id": trial_id,
@@ -151,7 +178,7 @@ def admin_frame(
         "planner": planner,
         "human": agent_entry(state.human, human_subtask),
         "robot": agent_entry(state.robot, robot_subtask),
-        "tiles": [tile_entry(layout, state, p) for p in every if layout.tile(p) != tiles.FLOOR],
+        "tiles": [tile_entry(layout, state, p, table) for p in every if layout.tile(p) != tiles.FLOOR],
         "fov": [list(p) for p in visible_tiles(fov, state)],
         "orders_left": state.orders_left,
         "delivered": state.delivered,
