@@ -117,12 +117,50 @@ function screenedOutNote(participants) {
   return h("p", { class: "muted", testid: "screened-out-count", dataset: { count: out } }, `${text} by the browser check before consent (holding no order).`);
 }
 
-function participantsTable(participants) {
+/** The browser check's figures: passed/failed, the median round trip, the reason of a failure. */
+function checkCell(p) {
+  if (!p.check_result) return h("span", { class: "muted" }, "–");
+  const rtt = p.check_rtt_ms === null || p.check_rtt_ms === undefined ? "" : ` · ${Math.round(p.check_rtt_ms)} ms`;
+  return [h("div", {}, `${p.check_result}${rtt}`), p.check_reason ? h("div", { class: "muted" }, p.check_reason) : null];
+}
+
+/** Exclude with a reason: the data stays (flagged in the export), the slot frees, analyses leave it out. */
+function excludeControl(p, onChanged) {
+  if (p.excluded || p.status === "screened_out") return null;
+  const reason = h("input", { type: "text", maxlength: 200, placeholder: "reason", testid: "exclude-reason", "aria-label": `reason to exclude ${p.participant_id}` });
+  const confirm = h("button", { class: "small", testid: "exclude-confirm" }, "Exclude");
+  const error = h("span", { class: "message" });
+  const form = h("span", { class: "exclude-form", hidden: true }, reason, confirm, error);
+  const open = h("button", { class: "small secondary", testid: "exclude-open" }, "Exclude…");
+  open.addEventListener("click", () => {
+    form.hidden = false;
+    open.hidden = true;
+    reason.focus();
+  });
+  confirm.addEventListener("click", async () => {
+    if (!reason.value.trim()) {
+      error.textContent = " a reason is needed";
+      return;
+    }
+    confirm.disabled = true;
+    try {
+      await adminApi.post(`/api/admin/participants/${encodeURIComponent(p.participant_id)}/exclude`, { reason: reason.value.trim() });
+      onChanged();
+    } catch (err) {
+      confirm.disabled = false;
+      error.textContent = ` ${err.message}`;
+    }
+  });
+  return h("div", { class: "exclude" }, open, form);
+}
+
+function participantsTable(participants, onChanged, paused) {
   if (!participants.length) return h("p", {}, "No participants yet.");
+  const columns = ["Participant", "Recruitment ids", "Status", "Order", "Progress", "Last seen", "Browser check", "Completed", "Trials", ""];
   return h(
     "table",
-    { class: "data", testid: "participants" },
-    h("thead", {}, h("tr", {}, ["Participant", "Recruitment ids", "Status", "Order", "Progress", "Completed", "Trials"].map((c) => h("th", { scope: "col" }, c)))),
+    { class: "data", testid: "participants-table" },
+    h("thead", {}, h("tr", {}, columns.map((c) => h("th", { scope: "col" }, c)))),
     h(
       "tbody",
       {},
@@ -136,13 +174,15 @@ function participantsTable(participants) {
             "td",
             {},
             statusBadge(p.status),
-            p.excluded ? h("div", { class: "muted" }, p.exclusion_reason ?? "") : null,
-            p.status === "screened_out" ? h("div", { class: "muted" }, p.check_reason ?? "") : null,
+            p.excluded ? h("div", { class: "muted", testid: "exclusion-reason" }, p.exclusion_reason ?? "") : null,
           ),
           h("td", {}, p.order_index === null ? h("span", { class: "muted" }, "none") : [h("div", {}, `#${p.order_index}`), h("div", { class: "muted" }, p.order.join(" → "))]),
           h("td", { class: "num" }, `${p.trials_done}/${p.trials_total}`),
+          h("td", { testid: "last-seen" }, when(p.last_active_at)),
+          h("td", { testid: "check" }, checkCell(p)),
           h("td", {}, when(p.completed_at)),
           h("td", {}, h("div", { class: "trial-list" }, p.trials.map(trialChip))),
+          h("td", { onfocusin: () => paused(true), onfocusout: () => paused(false) }, excludeControl(p, onChanged)),
         ),
       ),
     ),
@@ -193,9 +233,14 @@ export async function showStudy(app, slug) {
   const fillBox = h("div", {});
   const updated = h("span", { class: "muted", "aria-live": "off" });
   const auto = h("input", { type: "checkbox", id: "auto-refresh", checked: true });
+  // While the researcher types an exclusion reason, the automatic refresh holds the table still.
+  let editing = false;
+  const paused = (on) => {
+    editing = on;
+  };
   async function refresh() {
     const [participants, fill] = await Promise.all([adminApi.get(`${base}/participants`), adminApi.get(`${base}/counterbalance`)]);
-    mount(participantsBox, screenedOutNote(participants), participantsTable(participants));
+    mount(participantsBox, screenedOutNote(participants), participantsTable(participants, () => refresh(), paused));
     mount(fillBox, fillTable(fill));
     updated.textContent = `updated ${new Date().toLocaleTimeString()}`;
   }
@@ -211,7 +256,8 @@ export async function showStudy(app, slug) {
         "section",
         { class: "card" },
         h("h1", {}, `${detail.title} `, h("span", { class: "muted" }, `(${detail.slug}, version ${detail.version})`)),
-        h("p", {}, h("a", { href: `/study/${encodeURIComponent(detail.slug)}`, target: "_blank", rel: "noopener" }, `Participant link: /study/${detail.slug}?PROLIFIC_PID=…`)),
+        // The recruitment link is a template, not a link: opening it would enrol the researcher.
+        h("p", { testid: "participant-link" }, "Participant link (fill in the recruitment ids): ", h("code", {}, `${location.origin}/study/${detail.slug}?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}&SESSION_ID={{%SESSION_ID%}}`)),
         h("div", { class: "actions" }, h("button", { class: "small", onclick: () => refresh() }, "Refresh"), h("label", { for: "auto-refresh" }, auto, " refresh automatically"), updated),
       ),
       h("section", { class: "card" }, h("h2", {}, "Participants"), participantsBox),
@@ -222,7 +268,7 @@ export async function showStudy(app, slug) {
     ),
   );
   const timer = setInterval(() => {
-    if (auto.checked && !document.hidden) refresh().catch(() => {});
+    if (auto.checked && !document.hidden && !editing) refresh().catch(() => {});
   }, REFRESH_MS);
   return { destroy: () => clearInterval(timer) };
 }
