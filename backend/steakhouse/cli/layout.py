@@ -40,7 +40,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="List the layouts of a folder, TOML and Overcooked-AI .layout files alike: name, family, size.",
     )
     listing.add_argument(
-        "--layouts-dir", type=Path, default=None, metavar="DIR", help="folder to list (default the repo's layouts/)"
+        "--layouts-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="a folder of your own layouts, listed with the shipped ones",
     )
     listing.add_argument("--json", action="store_true", help="print the layouts as JSON")
     listing.set_defaults(func=run_list)

@@ -33,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--layouts-dir",
         type=Path,
         default=None,
-        help="folder of layout TOML files (default: the repository's layouts/)",
+        help="a folder of your own layout files, added to the shipped ones (also STEAKHOUSE_LAYOUTS_DIR)",
     )
     check.set_defaults(func=run_check)
 
