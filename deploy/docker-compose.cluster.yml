@@ -24,11 +24,13 @@ services:
       - ..:/src:ro
     # Installs into the container (not the read-only source) and serves on 8000. Each replica
     # names itself after its container (hostname), so its leases survive its own restarts.
+    # Port 8000 is published only on this compose network, where the proxy is the one client,
+    # so its X-Forwarded-For is believed ('*'); the proxy sets it from the real peer.
     command: >
       sh -c "pip install --quiet --no-cache-dir --target /opt/app /src &&
              PYTHONPATH=/opt/app python -m steakhouse.cli.main serve
              --host 0.0.0.0 --port 8000 --instance-id $$(hostname)
-             --data-dir /tmp/data"
+             --data-dir /tmp/data --forwarded-allow-ips '*'"
     environment:
       STEAKHOUSE_DATABASE_URL: postgresql+psycopg://steakhouse:steakhouse@db:5432/steakhouse
       STEAKHOUSE_ADMIN_TOKEN: ${STEAKHOUSE_ADMIN_TOKEN:?set an admin token}

@@ -4,16 +4,18 @@ rate limit, token pruning on re-entry."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import socket
 import time
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 from urllib.parse import urlsplit
 
 import httpx
 import pytest
 from sqlalchemy import func, select
+from steakhouse.server.limits import DRAIN_BYTES
 from steakhouse.store import participants as participant_store
 from steakhouse.store.db import Database
 from steakhouse.store.models import ParticipantToken
@@ -62,6 +64,26 @@ def test_a_declared_length_over_the_limit_is_refused_on_the_headers(server: Live
     assert json.loads(answer.split(b"\r\n\r\n", 1)[1])["detail"].startswith("request body too large")
 
 
+@pytest.mark.parametrize("chunked", [False, True])
+def test_an_async_client_reads_the_413_of_a_large_body(server: LiveServer, chunked: bool) -> None:
+    # httpx's AsyncClient writes the whole body before it reads: when the server closed at
+    # once, the unread bytes made the close a reset and the client got ReadError, not the 413.
+    payload = b'{"external_ids": {"participant": "a"}, "pad": "' + b"x" * (4 * 1024 * 1024) + b'"}'
+
+    async def chunks() -> AsyncIterator[bytes]:
+        for start in range(0, len(payload), 65536):
+            yield payload[start : start + 65536]
+
+    async def post() -> httpx.Response:
+        async with httpx.AsyncClient(base_url=server.base_url, timeout=30.0) as http:
+            content = chunks() if chunked else payload
+            return await http.post(ENTRY, content=content, headers={"Content-Type": "application/json"})
+
+    response = asyncio.run(post())
+    assert response.status_code == 413
+    assert response.json()["detail"].startswith("request body too large")
+
+
 def test_body_limits_per_route_class(server: LiveServer) -> None:
     with server.client() as http:
         padded = {"external_ids": {"participant": "x", "NOTE": "a" * 100}, "pad": "b" * SMALL}
@@ -82,13 +104,14 @@ def test_body_limits_per_route_class(server: LiveServer) -> None:
 
 def test_a_chunked_body_is_counted_and_cut_off(server: LiveServer) -> None:
     sent = 0
+    total = 4 * DRAIN_BYTES  # past what the server drains after its 413
 
     def body() -> Iterator[bytes]:  # no Content-Length: httpx sends it chunked
         nonlocal sent
         yield b'{"external_ids": {"participant": "c"}, "pad": "'
-        for _ in range(10 * 1024):  # 10 MB if the server read it all
-            sent += 1024
-            yield b"x" * 1024
+        for _ in range(total // 65536):
+            sent += 65536
+            yield b"x" * 65536
         yield b'"}'
 
     with server.client() as http:
@@ -98,7 +121,7 @@ def test_a_chunked_body_is_counted_and_cut_off(server: LiveServer) -> None:
             response = None
     if response is not None:
         assert response.status_code == 413
-    assert sent < 10 * 1024 * 1024  # the upload was broken off, not read to the end
+    assert sent < total  # the upload was broken off, not read to the end
     with server.client() as http:
         assert http.get("/healthz").status_code == 200
 

@@ -152,15 +152,29 @@ def e2e_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]
         yield server
 
 
+def watch_csp(page: object) -> list[str]:
+    """Content-Security-Policy violations on this page, as Chromium reports them on the console."""
+    violations: list[str] = []
+
+    def on_console(message: object) -> None:
+        text = message.text  # type: ignore[attr-defined]
+        if "Content Security Policy" in text or "Content-Security-Policy" in text:
+            violations.append(text)
+
+    page.on("console", on_console)  # type: ignore[attr-defined]
+    return violations
+
+
 @contextmanager
 def new_page(browser: object) -> Iterator[object]:
     """A fresh browser context at 1280x720 (the smallest size the study supports); the page's
-    uncaught errors collect in `page.js_errors`."""
+    uncaught errors collect in `page.js_errors`, CSP violations in `page.csp_violations`."""
     context = browser.new_context(viewport={"width": 1280, "height": 720})  # type: ignore[attr-defined]
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     page.js_errors = errors  # type: ignore[attr-defined]
+    page.csp_violations = watch_csp(page)  # type: ignore[attr-defined]
     try:
         yield page
     finally:

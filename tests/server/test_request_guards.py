@@ -40,21 +40,28 @@ def _call(path: str, chunks: list[bytes], *, declared: int | None = None, method
     scope = {"type": "http", "method": method, "path": path, "headers": headers}
     pending = [{"type": "http.request", "body": c, "more_body": i < len(chunks) - 1} for i, c in enumerate(chunks)]
     reads = 0
+    reads_before_answer: int | None = None
     sent: list[Message] = []
 
     async def receive() -> Message:
         nonlocal reads
         reads += 1
-        return pending.pop(0)
+        return pending.pop(0) if pending else {"type": "http.disconnect"}
 
     async def send(message: Message) -> None:
+        nonlocal reads_before_answer
+        if message["type"] == "http.response.start":
+            reads_before_answer = reads
         sent.append(message)
 
     asyncio.run(middleware(scope, receive, send))
     status = sent[0]["status"]
     if status == 413:
         assert (b"connection", b"close") in sent[0]["headers"]
-    return status, b"".join(m.get("body", b"") for m in sent[1:]) + f"|reads={reads}".encode()
+        # The whole answer is out before the rest of the body is drained (then the response ends).
+        assert sent[1]["more_body"] is True and sent[-1] == {"type": "http.response.body", "body": b""}
+        assert not pending, "the rest of the body was drained"
+    return status, b"".join(m.get("body", b"") for m in sent[1:]) + f"|reads={reads_before_answer}".encode()
 
 
 def test_declared_length_over_the_limit_is_refused_before_any_read() -> None:

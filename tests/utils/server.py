@@ -91,7 +91,7 @@ def live_server(
     tick_hz: float | None = None,
     extra_args: Sequence[str] = (),
     env: Mapping[str, str] | None = None,
-    startup_timeout: float = 60.0,
+    startup_timeout: float = 180.0,  # python -m steakhouse took over 60 s at load 38
 ) -> Iterator[LiveServer]:
     """Run the server on `database_url` until the block ends.
 

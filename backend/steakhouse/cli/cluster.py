@@ -136,7 +136,7 @@ class LocalCluster:
         return f"http://127.0.0.1:{self.proxy_port}"
 
     # -- instances -----------------------------------------------------------------------------
-    def start_instance(self, name: str, *, timeout: float = 90.0) -> None:
+    def start_instance(self, name: str, *, timeout: float = 180.0) -> None:
         node = self.instances[name]
         args = [
             sys.executable, "-m", "steakhouse.cli.main", "serve",
@@ -144,6 +144,8 @@ class LocalCluster:
             "--port", str(node.port),
             "--instance-id", name,
             "--data-dir", str(self.workdir / name),
+            # HAProxy runs on loopback: its X-Forwarded-For (the real peer) is believed.
+            *(["--forwarded-allow-ips", "127.0.0.1"] if self.with_proxy else []),
             *self.serve_args,
         ]  # fmt: skip
         env = {**os.environ, "PYTHONUNBUFFERED": "1", "STEAKHOUSE_ADMIN_TOKEN": self.admin_token, **self.env}

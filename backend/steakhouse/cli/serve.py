@@ -45,6 +45,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--tick-hz", type=float, default=None, help="override every study's tick rate")
     parser.add_argument(
+        "--forwarded-allow-ips",
+        default=None,
+        help="addresses of the proxies whose X-Forwarded-For/-Proto headers are believed (comma-separated, "
+        "networks allowed, '*' any); default none: the client is the TCP peer (STEAKHOUSE_FORWARDED_ALLOW_IPS)",
+    )
+    parser.add_argument(
         "--log-level", default="info", choices=["debug", "info", "warning"], help="server log detail (default info)"
     )
     parser.set_defaults(func=run)
@@ -71,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         "layouts_dir": args.layouts_dir,
         "tick_hz": args.tick_hz,
         "instance_id": args.instance_id,
+        "forwarded_allow_ips": args.forwarded_allow_ips,
     }
     try:
         settings = Settings(**{k: v for k, v in overrides.items() if v is not None})
@@ -99,6 +106,10 @@ def run(args: argparse.Namespace) -> int:
         # The app's own logging config stays; uvicorn adds its access log.
         log_config=None,
         timeout_graceful_shutdown=5,
+        # The client address (rate limits, logs) is the TCP peer's unless it is a configured
+        # proxy, which deploy/haproxy.cfg makes set X-Forwarded-For from its own peer.
+        proxy_headers=bool(settings.forwarded_allow_ips),
+        forwarded_allow_ips=settings.forwarded_allow_ips or None,
         # h11 (not httptools, which has no limit) so that a request line + headers over
         # header_limit_bytes is refused (400) instead of buffered: 200 KB of headers were taken.
         # Neither parser times out a slow header: the proxy in front does (README, deploy/).

@@ -10,11 +10,16 @@ for seconds, and every live trial stopped ticking meanwhile. Limits (Settings, b
 A declared `Content-Length` over the limit is answered 413 at once, on the headers, without
 waiting for the body (a `Content-Length: 1000000000` with 19 bytes sent gets its 413 at once);
 a body without one (chunked) is counted as it streams and cut off with 413 as soon as it passes
-the limit. A 413 closes the connection, so the rest of an oversized body is never read.
+the limit. A 413 closes the connection, but not at once: a client that is still sending its
+body when the server closes gets a reset instead of the answer (httpx's AsyncClient did, posting
+4 MB), so after the 413 is written the rest of the body is read and dropped, as nginx's
+lingering close does, for at most DRAIN_S seconds and DRAIN_BYTES bytes; then the connection
+closes. A body beyond that bound still gets a reset.
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import re
 from collections.abc import Sequence
@@ -51,7 +56,29 @@ def _declared_length(scope: Scope) -> int | None:
     return None
 
 
-async def _send_413(send: Send, limit: int) -> None:
+DRAIN_S = 2.0
+DRAIN_BYTES = 16 * 1024 * 1024
+
+
+async def _drain(receive: Receive) -> int:
+    """Reads and drops what is left of the body, within the bounds; the bytes dropped."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + DRAIN_S
+    drained = 0
+    while drained < DRAIN_BYTES:
+        try:
+            message = await asyncio.wait_for(receive(), max(0.0, deadline - loop.time()))
+        except TimeoutError:
+            break
+        if message["type"] != "http.request":  # the client went away
+            break
+        drained += len(message.get("body", b""))
+        if not message.get("more_body", False):
+            break
+    return drained
+
+
+async def _send_413(receive: Receive, send: Send, limit: int) -> None:
     body = json.dumps({"detail": f"request body too large: this route takes at most {limit} bytes"}).encode()
     await send(
         {
@@ -60,12 +87,15 @@ async def _send_413(send: Send, limit: int) -> None:
             "headers": [
                 (b"content-type", b"application/json"),
                 (b"content-length", str(len(body)).encode()),
-                # Nothing more of this request is read: the server drops the connection.
+                # The server drops the connection once the rest of the body is drained.
                 (b"connection", b"close"),
             ],
         }
     )
-    await send({"type": "http.response.body", "body": body})
+    # The whole answer goes out now; the response ends (and the server closes) after the drain.
+    await send({"type": "http.response.body", "body": body, "more_body": True})
+    await _drain(receive)
+    await send({"type": "http.response.body", "body": b""})
 
 
 class BodyLimitMiddleware:
@@ -89,7 +119,7 @@ class BodyLimitMiddleware:
         limit = self.limit_for(scope["method"], scope["path"])
         declared = _declared_length(scope)
         if declared is not None and declared > limit:
-            await _send_413(send, limit)
+            await _send_413(receive, send, limit)
             return
 
         received = 0
@@ -123,4 +153,4 @@ class BodyLimitMiddleware:
             if not exceeded:
                 raise
         if exceeded and not started:
-            await _send_413(send, limit)
+            await _send_413(receive, send, limit)

@@ -25,6 +25,7 @@ from steakhouse.server.routes import (
     trials,
     ws,
 )
+from steakhouse.server.security_headers import SecurityHeadersMiddleware
 from steakhouse.server.services.pilots import PilotRunner
 from steakhouse.server.settings import Settings, get_settings
 from steakhouse.server.state import AppState, prepare
@@ -64,6 +65,8 @@ def create_app(settings: Settings | None = None, *, state: AppState | None = Non
     default_limit, limits = route_limits(body_limit=settings.body_limit_bytes, upload_limit=settings.upload_limit_bytes)
     app.add_middleware(BodyLimitMiddleware, default_limit=default_limit, routes=limits)
     app.add_middleware(UrlGuardMiddleware)
+    # Outermost: every answer gets the headers, the guards' 413 and 422 too.
+    app.add_middleware(SecurityHeadersMiddleware)
     app.state.entry_limiter = (
         RateLimiter(rate=settings.entry_rate_per_s, burst=settings.entry_burst)
         if settings.entry_rate_per_s > 0

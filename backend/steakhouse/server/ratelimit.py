@@ -5,9 +5,10 @@ one, an empty bucket answers 429 with `Retry-After`. The defaults (Settings: ent
 entry_burst) let a lab's bots, pilots and tests enter hundreds of participants from one address
 at once, and stop a script from creating participants without end.
 
-The address is the client uvicorn reports: behind the proxy on loopback that is the
-`X-Forwarded-For` address (uvicorn trusts it from 127.0.0.1). Buckets live in the process: with
-N instances behind round-robin one address gets up to N times the rate.
+The address is the client uvicorn reports: the TCP peer's, or the `X-Forwarded-For` address
+when the peer is one of `--forwarded-allow-ips` (default none); deploy/haproxy.cfg drops a
+client's own header and sets it from the real peer. Buckets live in the process: with N
+instances behind round-robin one address gets up to N times the rate.
 """
 
 from __future__ import annotations

@@ -14,6 +14,8 @@ STEAKHOUSE_UPLOAD_LIMIT_BYTES  body limit of PUT /api/admin/studies/{slug} (1 Mi
 STEAKHOUSE_HEADER_LIMIT_BYTES  request line + headers, larger is refused with 400 (16 KiB)
 STEAKHOUSE_ENTRY_RATE_PER_S    entries per second per client address, refilled (5; 0 = no limit)
 STEAKHOUSE_ENTRY_BURST         entries one address may make at once (300)
+STEAKHOUSE_FORWARDED_ALLOW_IPS proxies whose X-Forwarded-For / -Proto are believed: comma-separated
+                               addresses or networks, "*" for any (default none: the peer's address)
 """
 
 from __future__ import annotations
@@ -48,6 +50,9 @@ class Settings(BaseSettings):
     header_limit_bytes: int = Field(default=16 * 1024, ge=4096)
     entry_rate_per_s: float = Field(default=5.0, ge=0)
     entry_burst: int = Field(default=300, ge=1)
+    # Empty: no proxy is trusted, the client address is the TCP peer's (uvicorn's own default
+    # trusts 127.0.0.1, so any local process could name itself any address).
+    forwarded_allow_ips: str = ""
 
     @property
     def resolved_database_url(self) -> str:
