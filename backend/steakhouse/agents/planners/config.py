@@ -6,6 +6,7 @@ keys are errors so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
+import difflib
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -90,4 +91,24 @@ class PlannerConfig(BaseModel):
 
     @classmethod
     def from_params(cls, params: dict[str, Any] | None) -> PlannerConfig:
-        return cls.model_validate(params or {})
+        params = params or {}
+        unknown = unknown_keys(params, cls)
+        if unknown:
+            raise ValueError("; ".join(unknown))
+        return cls.model_validate(params)
+
+
+def unknown_keys(params: dict[str, Any], model: type[BaseModel], prefix: str = "") -> list[str]:
+    """A sentence per key `model` does not have, with the nearest known one ("did you mean"),
+    instead of pydantic's bare "Extra inputs are not permitted" (nested tables: `rewards.x`)."""
+    known = list(model.model_fields)
+    out = []
+    for key, value in params.items():
+        field = model.model_fields.get(key)
+        if field is None:
+            close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            out.append(f"unknown planner parameter {prefix + key!r}{hint} (known: {', '.join(known)})")
+        elif isinstance(value, dict) and isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel):
+            out.extend(unknown_keys(value, field.annotation, prefix=f"{prefix}{key}."))
+    return out
