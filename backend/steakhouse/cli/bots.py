@@ -43,11 +43,22 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.noise <= 1:
         print("steakhouse bots: --noise must be in [0, 1]", file=sys.stderr)
         return 2
-    reports = asyncio.run(
-        run_bots(
-            args.base, args.study, args.n, seed=args.seed, noise=args.noise, kb_delay=args.kb_delay, prefix=args.prefix
+    from tqdm import tqdm
+
+    # A run takes minutes: a bar on stderr (as `pilot` has) says how many have finished.
+    with tqdm(total=args.n, desc=f"bots {args.study}", unit="participant", file=sys.stderr) as bar:
+        reports = asyncio.run(
+            run_bots(
+                args.base,
+                args.study,
+                args.n,
+                seed=args.seed,
+                noise=args.noise,
+                kb_delay=args.kb_delay,
+                prefix=args.prefix,
+                on_done=lambda report: bar.update(1),
+            )
         )
-    )
     if args.json:
         json.dump([r.to_dict() for r in reports], sys.stdout, indent=2)
         print()
