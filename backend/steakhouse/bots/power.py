@@ -1,41 +1,45 @@
-"""The episode pool behind `steakhouse power`: model participants playing a study's conditions
-headless, with the study's own trial parameters, on every core.
+"""The participant pool behind `steakhouse power`: simulated people who differ from each other,
+each playing every condition of a study.
 
-How a participant's traits carry across its trials: a participant's trait is its noise level
-(bots/mind.py), drawn once per participant from `noise_levels(mean)` — a handful of equally
-likely levels spread around the mean. The pool holds, for every condition (planner × layout)
-and every level, `per_level` episodes, each played by a fresh model participant with that noise
-level and its own seed. A simulated participant of a simulated study (analysis/power.py) draws
-its level once and then one episode per condition *from that level's episodes*, so its trials
-share its trait and the within-subject correlation the repeated-measures ANOVA exploits is the
-one the model produces; what differs between its trials beyond the trait (seeds, the robot's
-rollouts, path tie-breaks) is what differs between a person's trials beyond their disposition.
+A pool participant draws its traits once from a population (agents/humans/: a human model and,
+per trait, a normal mean and sd cut to the trait's range) and keeps them for all its trials, so
+its cells share its disposition and correlate as a real participant's do. It also draws its own
+*response to the planner*: for each `response` trait, an offset r ~ N(0, sd) that moves the trait
+by +r/2 in its trials with the `responding` planner and by -r/2 with the others (cut to the
+range). The offsets average zero: the model gives no planner an advantage on average (the robot
+alone makes the effect); they make the planner effect differ between participants, as it does
+between people.
 
-Each episode is `bots/headless.py`: the server's trial state machine with the study's layout,
-planner and planner parameters, FOV, kb_delay, horizon and time limit (converted to ticks at
-the study's tick rate), minus sockets and the wall clock (the planner always finishes its
-decision). The model has no learning or fatigue, so the counterbalanced order would not change
-an episode; it is not simulated. Practice trials are not analysed and not played.
+Each trial is an engine episode (sim/episode.py) of the study's layout, planner and planner
+parameters, FOV, kb_delay and length limit (the horizon, or the time limit in ticks at the
+study's tick rate), with the participant's simulated human and its own seed; the robot's model
+of the human is the planner's as always. The model has no learning or fatigue, so the
+counterbalanced order would not change an episode; it is not simulated. Practice trials are not
+played. Episodes are farmed out with `sim.runner.map_ordered` (a Dask cluster with --workers or
+--scheduler), results in job order, so a pool is a pure function of (design, size, seed).
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from functools import cache
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
-from steakhouse.agents.base import RobotPolicy
-from steakhouse.agents.context import Kitchen, kitchen
-from steakhouse.agents.registry import make_policy
-from steakhouse.bots.headless import play_trial
-from steakhouse.bots.mind import ModelMind, noise_levels
+import numpy as np
+
+from steakhouse.agents.humans import HumanSpec, Population, Trait, make_human, model_params
 from steakhouse.domain.layout import Layout
 from steakhouse.domain.seeding import make_rng
 from steakhouse.perception.fov import FovConfig
-from steakhouse.sim.measures import trial_measures
-from steakhouse.sim.runner import map_ordered
+from steakhouse.sim.episode import EpisodeResult
+from steakhouse.sim.runner import RunConfig, episode_jobs, map_ordered, run_one
+
+# The default people of `steakhouse power` (chosen for the ICC they give, docs/results/power.md):
+# they see with their own FOV width and acknowledge with their own delay, around the robot's
+# model of 120 degrees and 3 ticks, and respond to the FOV-aware planner each in their own way
+# (how closely they track the robot changes with it, here through their delay).
+DEFAULT_POPULATION = Population("mismatch", (Trait("fov_degrees", 120.0, 30.0), Trait("kb_delay", 3.0, 2.0)))
+DEFAULT_RESPONSE: tuple[Trait, ...] = (Trait("kb_delay", 0.0, 2.0),)
 
 
 @dataclass(frozen=True)
@@ -52,25 +56,42 @@ class Condition:
 
 @dataclass(frozen=True)
 class PowerDesign:
-    """A study as the headless engine plays it (plain, picklable)."""
+    """A study as the engine plays it, and the people who play it (plain, picklable)."""
 
     study: str
     conditions: tuple[Condition, ...]
     fov_degrees: float = 120.0
     kb_delay: int = 3
-    noise: float = 0.1
+    population: Population = DEFAULT_POPULATION
+    response: tuple[Trait, ...] = DEFAULT_RESPONSE  # mean ignored: offsets are N(0, sd)
+    responding: str = "fov_aware"  # the planner the response offsets point to
 
-    @property
-    def levels(self) -> tuple[float, ...]:
-        return noise_levels(self.noise)
+    def __post_init__(self) -> None:
+        declared = model_params(self.population.model)
+        for trait in self.response:
+            if trait.name not in declared:
+                known = ", ".join(declared) or "none"
+                raise ValueError(
+                    f"planner response: {self.population.model!r} has no trait {trait.name!r} (its traits: {known})"
+                )
+            if not trait.sd >= 0:
+                raise ValueError(f"planner response: sd of {trait.name} must be >= 0, got {trait.sd}")
+
+    def describe(self) -> dict[str, Any]:
+        """Which people played: for the JSON and the printed header."""
+        return {
+            **self.population.describe(),
+            "planner_response": {"planner": self.responding, **{t.name: {"sd": t.sd} for t in self.response}},
+        }
 
 
 @dataclass(frozen=True)
-class Episode:
-    condition: tuple[str, str]  # (planner, layout name)
-    level: int  # index into PowerDesign.levels
-    seed: int
-    measures: dict[str, Any]
+class PoolParticipant:
+    """One simulated person: its human per planner, and its measures per condition."""
+
+    index: int
+    humans: Mapping[str, HumanSpec]
+    cells: dict[tuple[str, ...], dict[str, Any]] = field(default_factory=dict)
 
 
 def trial_ticks(horizon: int, time_limit_s: float | None, tick_hz: float) -> int:
@@ -80,67 +101,74 @@ def trial_ticks(horizon: int, time_limit_s: float | None, tick_hz: float) -> int
     return max(1, min(horizon, int(time_limit_s * tick_hz)))
 
 
-@cache
-def _kitchen(layout: Layout, fov_degrees: float, kb_delay: int) -> Kitchen:
-    # As the server builds a trial's kitchen (planner_pool.build_kitchen): kb_delay 0 is 1.
-    return kitchen(layout, FovConfig(degrees=fov_degrees), kb_delay)
+def _with_trait(spec: HumanSpec, name: str, value: float) -> HumanSpec:
+    param = model_params(spec.name)[name]
+    x = float(np.clip(value, param.low, param.high))
+    return make_human(spec.name, {**spec.params_dict, name: round(x) if param.kind is int else x})
 
 
-@cache
-def _policy(condition: Condition, fov_degrees: float, kb_delay: int) -> RobotPolicy:
-    return make_policy(condition.planner, _kitchen(condition.layout, fov_degrees, kb_delay), dict(condition.params))
+def participant_humans(design: PowerDesign, index: int, seed: int) -> dict[str, HumanSpec]:
+    """Participant `index`'s simulated human under each planner of the study (drawn once)."""
+    rng = make_rng(seed, "participant", index)
+    base = design.population.draw(rng)
+    planners = sorted({c.planner for c in design.conditions})
+    humans = dict.fromkeys(planners, base)
+    for trait in design.response:
+        offset = trait.sd * float(rng.standard_normal())
+        value = base.params_dict.get(trait.name)
+        if value is None:  # "the robot's model's" (mismatch kb_delay) or "never": start from the study's
+            value = design.kb_delay if trait.name == "kb_delay" else design.fov_degrees
+        for planner in planners:
+            sign = 0.5 if planner == design.responding else -0.5
+            humans[planner] = _with_trait(humans[planner], trait.name, float(value) + sign * offset)
+    return humans
 
 
-def play_episode(design: PowerDesign, index: int, level: int, seed: int) -> Episode:
-    """One episode of condition `index` by a participant with noise level `level` (a worker's job)."""
-    condition = design.conditions[index]
-    k = _kitchen(condition.layout, design.fov_degrees, design.kb_delay)
-    mind = ModelMind(k, make_rng(seed, "participant", 1), design.levels[level])
-    trial = play_trial(
-        k, _policy(condition, design.fov_degrees, design.kb_delay), mind, seed=seed, max_ticks=condition.max_ticks
-    )
-    return Episode(condition.key, level, seed, trial_measures(trial.rows))
+def episode_seed(seed: int, index: int, condition: int) -> int:
+    return int(make_rng(seed, "episode", 1_000_003 * index + condition).integers(2**62))
 
 
-def episode_jobs(design: PowerDesign, per_level: int, seed: int) -> list[tuple[int, int, int]]:
-    """(condition index, level, seed) for every episode of the pool; distinct seeds."""
-    if per_level < 1:
-        raise ValueError(f"need at least one episode per condition and level, got {per_level}")
-    levels = len(design.levels)
-    return [
-        (c, level, seed + (c * levels + level) * per_level + j)
-        for c in range(len(design.conditions))
-        for level in range(levels)
-        for j in range(per_level)
-    ]
+def pool_jobs(design: PowerDesign, size: int, seed: int) -> tuple[list[PoolParticipant], list[tuple[Any, ...]]]:
+    """The pool's participants (traits drawn, no measures yet) and `run_one` jobs for every
+    participant × condition, participant-major."""
+    if size < 2:
+        raise ValueError(f"the pool needs at least two participants, got {size}")
+    people = [PoolParticipant(i, participant_humans(design, i, seed)) for i in range(size)]
+    jobs: list[tuple[Any, ...]] = []
+    fov = FovConfig(degrees=design.fov_degrees)
+    for person in people:
+        for c, cond in enumerate(design.conditions):
+            config = RunConfig(
+                planner=cond.planner,
+                params=cond.params,
+                fov=fov,
+                kb_delay=max(1, design.kb_delay),
+                horizon=cond.max_ticks,
+                human=person.humans[cond.planner],
+            )
+            jobs.extend(episode_jobs([cond.layout], config, 1, episode_seed(seed, person.index, c)))
+    return people, jobs
 
 
 def build_pool(
     design: PowerDesign,
     *,
-    per_level: int,
+    size: int,
     seed: int = 0,
-    workers: int | None = None,
+    workers: int = 1,
     scheduler: str | None = None,
-    progress: Callable[[Episode], None] | None = None,
-) -> list[Episode]:
-    """Every episode of the pool, in job order; on `workers` local processes (default: every
-    core) or on the Dask cluster at `scheduler` (sim/sweep.py)."""
-    jobs = episode_jobs(design, per_level, seed)
-    for c in range(len(design.conditions)):
-        _policy(design.conditions[c], design.fov_degrees, design.kb_delay)  # fail fast on a bad planner
-    return map_ordered(
-        play_episode,
-        [(design, *job) for job in jobs],
-        workers=workers or os.cpu_count() or 1,
-        scheduler=scheduler,
-        progress=progress,
-    )
+    progress: Callable[[EpisodeResult], None] | None = None,
+) -> list[PoolParticipant]:
+    """`size` participants, each with its measures in every condition."""
+    people, jobs = pool_jobs(design, size, seed)
+    results = map_ordered(run_one, jobs, workers=workers, scheduler=scheduler, progress=progress)
+    per = len(design.conditions)
+    for k, result in enumerate(results):
+        person, cond = people[k // per], design.conditions[k % per]
+        person.cells[cond.key] = result.summary()
+    return people
 
 
-def by_condition(episodes: Sequence[Episode]) -> dict[tuple[str, ...], dict[int, list[dict[str, Any]]]]:
-    """The pool as condition → level → the episodes' measures."""
-    pool: dict[tuple[str, ...], dict[int, list[dict[str, Any]]]] = {}
-    for e in episodes:
-        pool.setdefault(e.condition, {}).setdefault(e.level, []).append(e.measures)
-    return pool
+def as_pool(people: Sequence[PoolParticipant]) -> list[dict[tuple[str, ...], dict[str, Any]]]:
+    """The pool as analysis/power.py takes it: per participant, cell -> measures."""
+    return [dict(p.cells) for p in people]

@@ -19,6 +19,7 @@ Shape (see `studies/paper_2x2.toml` for a full example)::
     [completion]     code, redirect_url
     [requirements]   check, min_window_width, min_window_height, max_round_trip_ms, pings,
                      webgl ("auto" | "required" | "not_required"), desktop_only
+    [hypotheses]     lower, than, dvs, larger_in   # the directions `steakhouse power` counts
 """
 
 from __future__ import annotations
@@ -123,6 +124,24 @@ class Completion(_Strict):
     redirect_url: AnyHttpUrl | None = None
 
 
+class Hypotheses(_Strict):
+    """The directions the study predicts, which `steakhouse power` counts (a result in the other
+    direction is not a success). Default, the paper's: the FOV-aware planner lower than the
+    baseline on the KB gap and on interruptions, and that effect larger in the ∩-shaped kitchen
+    (`larger_in`: None picks the study's u_shaped layout, if it has exactly one)."""
+
+    lower: Name = "fov_aware"  # the planner level predicted lower on every DV in `dvs`
+    than: Name = "baseline"
+    dvs: tuple[Name, ...] = Field(default=("kb_gap_mean", "interruptions"), min_length=1)
+    larger_in: Name | None = None  # the layout where the planner effect is predicted larger
+
+    @model_validator(mode="after")
+    def _two_planners(self) -> Hypotheses:
+        if self.lower == self.than:
+            raise ValueError(f"lower and than must be different planners, got {self.lower!r} twice")
+        return self
+
+
 class Requirements(_Strict):
     """What the participant's browser and connection must offer, checked before consent.
 
@@ -181,6 +200,7 @@ class StudyConfig(_Strict):
     questionnaire: Questionnaire = Questionnaire()
     completion: Completion
     requirements: Requirements = Requirements()
+    hypotheses: Hypotheses = Hypotheses()
 
     @model_validator(mode="after")
     def _planner_tables_match_levels(self) -> StudyConfig:
@@ -190,6 +210,22 @@ class StudyConfig(_Strict):
             raise ValueError(
                 f"[planners.{stray[0]}] is not a planner level or the practice planner "
                 f"(levels: {', '.join(self.factors.planner)})"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _hypotheses_name_levels(self) -> StudyConfig:
+        h = self.hypotheses
+        if h == Hypotheses():
+            return self  # the paper's default; `power` counts two-sided when it does not fit
+        for key, planner in (("lower", h.lower), ("than", h.than)):
+            if planner not in self.factors.planner:
+                raise ValueError(
+                    f"hypotheses.{key}: {planner!r} is not a planner level ({', '.join(self.factors.planner)})"
+                )
+        if h.larger_in is not None and h.larger_in not in self.factors.layout:
+            raise ValueError(
+                f"hypotheses.larger_in: {h.larger_in!r} is not a layout level ({', '.join(self.factors.layout)})"
             )
         return self
 
@@ -233,7 +269,10 @@ class StudyConfig(_Strict):
 
     def canonical_json(self) -> str:
         """A stable serialisation: equal configs give equal text, whatever the TOML formatting."""
-        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+        # [hypotheses] only when it is not the default: it came later, and a study that does not
+        # set it keeps the hash (the version) it had.
+        exclude = None if self.hypotheses != Hypotheses() else {"hypotheses"}
+        return json.dumps(self.model_dump(mode="json", exclude=exclude), sort_keys=True, separators=(",", ":"))
 
     def config_hash(self) -> str:
         return hashlib.sha256(self.canonical_json().encode()).hexdigest()
@@ -264,7 +303,16 @@ def _loc(loc: tuple[int | str, ...]) -> str:
 
 
 def _known_keys() -> list[str]:
-    models: list[type[BaseModel]] = [StudyConfig, Practice, Factors, Between, Questionnaire, Completion, Requirements]
+    models: list[type[BaseModel]] = [
+        StudyConfig,
+        Practice,
+        Factors,
+        Between,
+        Questionnaire,
+        Completion,
+        Requirements,
+        Hypotheses,
+    ]
     models.append(QuestionnaireItem)
     return sorted({name for model in models for name in model.model_fields})
 
