@@ -70,3 +70,18 @@ def test_a_pilot_that_cannot_run_says_why(e2e_server: LiveServer, page: Page, sh
     assert status.get_attribute("data-kind") == "error"
     expect(page.get_by_test_id("pilot-run")).to_be_enabled()
     page.get_by_test_id("pilot").screenshot(path=str(shots / "pilot_error.png"))
+
+
+def test_missing_study_page_is_styled_and_offers_a_way_on(e2e_server: LiveServer, page: Page) -> None:
+    response = page.goto(f"{e2e_server.base_url}/study/no-such-study?PROLIFIC_PID=x")
+    assert response is not None and response.status == 404
+    card = page.get_by_test_id("not-found")
+    expect(card).to_contain_text("There is no study called 'no-such-study'")
+    expect(card).to_contain_text("return to the recruitment page")
+    # The app's stylesheet applies (a card, not a bare page) and the retry link reloads the link.
+    assert card.evaluate("el => getComputedStyle(el).borderRadius") == "8px"
+    retry = page.get_by_test_id("not-found-retry")
+    expect(retry).to_be_visible()
+    retry.click()
+    expect(page.get_by_test_id("not-found")).to_be_visible()
+    assert "PROLIFIC_PID=x" in page.url

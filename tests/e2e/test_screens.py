@@ -268,7 +268,9 @@ def test_kitchen_and_every_task_fit_without_scrolling(
     touch = bool(device.get("has_touch"))
     with _trial_page(browser, screens_server, "fit", device, size) as page:
         first = assert_fits(page, touch=touch)
-        assert len(first["buttons"]) == 6  # empty-handed: every pick-up and station task at once
+        # Empty-handed at the start: the three pick-ups (station tasks are offered once the
+        # participant's KB knows a station is ready for them: perception/task_offer.py).
+        assert len(first["buttons"]) == 3
         name = f"{'touch-' if touch else ''}{size[0]}x{size[1]}"
         page.screenshot(path=str(shots / f"fit-{name}.png"))
         # The canvas uses the room the panel leaves.
@@ -288,6 +290,20 @@ def test_kitchen_and_every_task_fit_without_scrolling(
             tall = _resize_and_check(page, 700, 1000)
             assert tall["buttons"][0][1][1] > tall["canvas"][3], "panel not under the kitchen"
             page.screenshot(path=str(shots / "fit-700x1000.png"))
+
+
+def test_a_phone_turned_to_landscape_mid_trial_keeps_every_control_in_view(
+    browser: Browser, screens_server: LiveServer, shots: Path
+) -> None:
+    """Turned on its side mid-trial, a phone lays the panel out for landscape: the six tasks and
+    all six pad keys (44 px or more) inside the window, nothing scrolls; and back again."""
+    with _trial_page(browser, screens_server, "fit", PHONE, (390, 844)) as page:
+        assert_fits(page, touch=True)
+        landscape = _resize_and_check(page, 844, 390, touch=True)
+        assert len(landscape["pads"]) == 6
+        page.screenshot(path=str(shots / "fit-phone-landscape-844x390.png"))
+        _resize_and_check(page, 640, 360, touch=True)  # a small phone on its side
+        _resize_and_check(page, 390, 844, touch=True)
 
 
 @pytest.mark.parametrize(("device", "size"), [(DESKTOP, (1024, 600)), (PHONE, (390, 844))], ids=["1024x600", "phone"])
