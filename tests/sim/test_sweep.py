@@ -86,3 +86,13 @@ def test_the_cli_refuses_a_bad_scheduler_in_one_line_and_never_imports_dask_for_
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.split("\n")[:2] == ["exit 2", "[]"], out.stderr
     assert "tcp://HOST:PORT" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_serial_sweep_plans_with_the_planners_collector_thresholds_and_restores_the_callers() -> None:
+    import gc
+
+    from steakhouse.agents.gc_policy import PLANNER_GC_THRESHOLDS
+
+    before = gc.get_threshold()
+    seen = run_jobs(lambda: gc.get_threshold(), [(), ()])
+    assert seen == [PLANNER_GC_THRESHOLDS] * 2 and gc.get_threshold() == before

@@ -13,9 +13,23 @@ MB at most and never changes a decision.
 from __future__ import annotations
 
 import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 PLANNER_GC_THRESHOLDS = (50_000, 20, 20)
 
 
 def tune_gc_for_planning() -> None:
     gc.set_threshold(*PLANNER_GC_THRESHOLDS)
+
+
+@contextmanager
+def planning_gc() -> Iterator[None]:
+    """The planners' thresholds while the block runs (episodes played in the caller's own
+    process), then the caller's own again."""
+    before = gc.get_threshold()
+    tune_gc_for_planning()
+    try:
+        yield
+    finally:
+        gc.set_threshold(*before)

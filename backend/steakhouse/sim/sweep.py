@@ -29,7 +29,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from steakhouse.agents.gc_policy import tune_gc_for_planning
+from steakhouse.agents.gc_policy import planning_gc, tune_gc_for_planning
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -61,11 +61,12 @@ def run_jobs(
         check_scheduler(scheduler)
     if scheduler is None and (workers <= 1 or len(jobs) <= 1):
         results = []
-        for job in jobs:
-            result = fn(*job)
-            results.append(result)
-            if progress:
-                progress(result)
+        with planning_gc():  # as a worker's, for as long as the episodes run here
+            for job in jobs:
+                result = fn(*job)
+                results.append(result)
+                if progress:
+                    progress(result)
         return results
     with _client(workers, scheduler) as client:
         return _gather_in_order(client, fn, jobs, progress)
