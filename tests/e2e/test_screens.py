@@ -292,6 +292,15 @@ def test_kitchen_and_every_task_fit_without_scrolling(
             page.screenshot(path=str(shots / "fit-700x1000.png"))
 
 
+def test_a_full_hd_window_gets_a_kitchen_scaled_to_it(browser: Browser, screens_server: LiveServer) -> None:
+    """At 1920x1080 the kitchen fills the room the panel leaves (it stayed 792x528 before)."""
+    with _trial_page(browser, screens_server, "fit", DESKTOP, (1920, 1080)) as page:
+        big = assert_fits(page)
+        canvas_w, canvas_h = _size(big["canvas"])
+        room_w, room_h = big["panel"][0] - big["canvas"][0], 1080 - big["canvas"][1]
+        assert canvas_w >= 0.8 * room_w or canvas_h >= 0.8 * room_h, f"canvas {canvas_w}x{canvas_h} in {room_w}x{room_h}"
+
+
 def test_a_phone_turned_to_landscape_mid_trial_keeps_every_control_in_view(
     browser: Browser, screens_server: LiveServer, shots: Path
 ) -> None:

@@ -14,7 +14,8 @@ import { COLORS, OBJECT_TAGS, STATIONS } from "./palette.js";
 export const key = (x, y) => `${x},${y}`;
 
 const MIN_TILE = 20;
-const MAX_TILE = 88;
+// Large enough that a full-HD window is filled (a 9x6 kitchen: 1440x960 px at 160), not half empty.
+const MAX_TILE = 160;
 
 /** Draw one complete scene; `agents` overrides scene.agents (interpolated positions). */
 export function drawScene(ctx, scene, tile, agents = scene.agents) {
