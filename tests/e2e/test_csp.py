@@ -47,7 +47,7 @@ def test_dashboard_raises_no_csp_violation_and_shows_markup_ids_as_text(
         admin.get_by_test_id("admin-token").fill(e2e_server.admin_token)
         admin.get_by_test_id("admin-login").click()
         admin.get_by_test_id("study-e2e").click()
-        table = admin.get_by_test_id("participants")
+        table = admin.get_by_test_id("participants-table")
         expect(table).to_contain_text(MARKUP_ID)
         assert admin.evaluate("() => window.__pwned") is None
         assert admin.locator("img[src=x]").count() == 0
