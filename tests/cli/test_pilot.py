@@ -100,6 +100,8 @@ def test_pilot_plays_exports_and_reports(quick_dir: Path, tmp_path: Path) -> Non
 
 def test_pilot_refuses_bad_usage_and_unknown_studies(quick_dir: Path) -> None:
     assert _pilot("--study", "quick", "--n", "0", "--studies-dir", str(quick_dir)).returncode == 2
+    slow = _pilot("--study", "quick", "--n", "2", "--human", "slow", "--studies-dir", str(quick_dir))
+    assert slow.returncode == 2 and "cannot play a pilot" in slow.stderr
     missing = _pilot("--study", "nope", "--n", "2", "--studies-dir", str(quick_dir))
     assert missing.returncode == 1 and "no study 'nope'" in missing.stderr and "quick" in missing.stderr
 

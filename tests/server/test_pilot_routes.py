@@ -28,6 +28,10 @@ def test_a_pilot_runs_from_the_admin_api(quick_studies: Path, tmp_path: Path) ->
         server.client(headers=server.admin_headers) as http,
     ):
         assert http.post("/api/admin/studies/quick/pilots", json={"n": 1}).status_code == 422
+        refused = http.post("/api/admin/studies/quick/pilots", json={"n": 2, "human": "slow"})
+        assert refused.status_code == 422 and "cannot play a pilot" in refused.text
+        bad = http.post("/api/admin/studies/quick/pilots", json={"n": 2, "human": "epsilon", "population": ["x"]})
+        assert bad.status_code == 422
         assert http.post("/api/admin/studies/nope/pilots", json={"n": 2}).status_code == 404
         started = http.post("/api/admin/studies/quick/pilots", json={"n": 2, "seed": 3})
         assert started.status_code == 202, started.text

@@ -37,6 +37,7 @@ from steakhouse.agents.context import Kitchen
 from steakhouse.agents.human_model import choose_subtask
 from steakhouse.domain import subtasks
 from steakhouse.domain.layout import Pos
+from steakhouse.perception.fov import FovConfig, in_cone
 from steakhouse.perception.knowledge import (
     ROBOT_VAR,
     KnowledgeBase,
@@ -117,8 +118,10 @@ def frame_view(kitchen: Kitchen, frame: Mapping[str, Any]) -> tuple[tuple[str | 
 class FrameKnowledge:
     """A KB kept from frames only, tick by tick."""
 
-    def __init__(self, kitchen: Kitchen) -> None:
+    def __init__(self, kitchen: Kitchen, fov_degrees: float | None = None) -> None:
         self.kitchen = kitchen
+        # Its own cone inside the frame's (a participant who attends to less than the screen shows).
+        self.cone = None if fov_degrees is None else FovConfig(degrees=fov_degrees)
         km = kitchen.knowledge
         n = len(km.vars)
         # The kitchen starts empty and known to be so (perception/knowledge.py), the robot
@@ -144,20 +147,49 @@ class FrameKnowledge:
         previous = 0 if self.tick is None else self.tick
         if tick > previous + 1:
             self.kb = km.see(self.kb, blind)
-        view, known = frame_view(self.kitchen, frame)
+        view, known = frame_view(self.kitchen, frame if self.cone is None else narrowed(frame, self.cone))
         self.kb = km.see(self.kb, view, known)
         self.tick = tick
         return True
 
 
-class ModelMind:
-    """One model participant's decisions in one trial."""
+def narrowed(frame: Mapping[str, Any], cone: FovConfig) -> dict[str, Any]:
+    """The frame as a participant with the narrower `cone` takes it in: tiles and robot outside
+    its cone (centred on its facing, its own tile always seen) dropped."""
+    human = frame["human"]
+    pos = (int(human["pos"][0]), int(human["pos"][1]))
+    facing = (float(human["facing"][0]), float(human["facing"][1]))
 
-    def __init__(self, kitchen: Kitchen, rng: np.random.Generator, noise: float = 0.0) -> None:
-        if not 0.0 <= noise <= 1.0:
-            raise ValueError(f"noise must be in [0, 1], got {noise}")
-        self.kitchen, self.rng, self.noise = kitchen, rng, noise
-        self.knowledge = FrameKnowledge(kitchen)
+    def seen(tile: Any) -> bool:
+        at = (int(tile[0]), int(tile[1]))
+        return at == pos or in_cone(pos, facing, at, cone)
+
+    robot = frame.get("robot")
+    return {
+        **frame,
+        "visible": [t for t in frame["visible"] if seen(t["pos"])],
+        "robot": robot if robot is not None and seen(robot["pos"]) else None,
+    }
+
+
+class ModelMind:
+    """One model participant's decisions in one trial. `epsilon`: a random offered subtask at a
+    pick with this probability (the `epsilon` human); `fov_degrees`: its own cone inside the
+    frame's (the `mismatch` human; its KB delay is the kitchen's)."""
+
+    def __init__(
+        self,
+        kitchen: Kitchen,
+        rng: np.random.Generator,
+        noise: float = 0.0,
+        *,
+        epsilon: float = 0.0,
+        fov_degrees: float | None = None,
+    ) -> None:
+        if not 0.0 <= noise <= 1.0 or not 0.0 <= epsilon <= 1.0:
+            raise ValueError(f"noise and epsilon must be in [0, 1], got {noise} and {epsilon}")
+        self.kitchen, self.rng, self.noise, self.epsilon = kitchen, rng, noise, epsilon
+        self.knowledge = FrameKnowledge(kitchen, fov_degrees)
         self.random_pick: str | None = None  # the running subtask, when it was a random pick
         self.idle_until = -1  # a late pick: no choice before this tick
         self.waited = False  # the late pick's wait is over: choose now, without a new roll
@@ -193,14 +225,19 @@ class ModelMind:
         if not offered or tick < self.idle_until:
             return None
         waited, self.waited = self.waited, False
+        if self.epsilon and self.rng.random() < self.epsilon:
+            return self._random_pick(holding, offered)
         if self.noise and not waited and self.rng.random() < self.noise:
             if self.rng.random() < 0.5:
                 self.idle_until = tick + 1 + int(self.rng.integers(LATE_MAX))
                 self.waited = True
                 return None
-            options = [name for name in self._feasible(holding) if name in offered] or list(offered)
-            name = options[int(self.rng.integers(len(options)))]
-            self.random_pick = name
-            return Choice("subtask", name)
+            return self._random_pick(holding, offered)
         name = self.wanted(holding, None)
         return Choice("subtask", name if name in offered else offered[0])
+
+    def _random_pick(self, holding: str | None, offered: Sequence[str]) -> Choice:
+        options = [name for name in self._feasible(holding) if name in offered] or list(offered)
+        name = options[int(self.rng.integers(len(options)))]
+        self.random_pick = name
+        return Choice("subtask", name)

@@ -21,6 +21,7 @@ from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed
 
 from steakhouse.agents.context import Kitchen, kitchen
+from steakhouse.bots.frame_human import FrameHuman
 from steakhouse.bots.mind import ModelMind
 from steakhouse.domain.layout import resolve_layout
 from steakhouse.domain.seeding import make_rng
@@ -101,6 +102,7 @@ class ModelParticipant:
         trial_timeout: float = 600.0,
         acknowledge: bool = False,
         entry_turn: tuple[asyncio.Event, asyncio.Event] | None = None,
+        human: FrameHuman | None = None,
     ) -> None:
         if seed < 0:
             raise ValueError(f"seed must be non-negative, got {seed}")
@@ -110,6 +112,10 @@ class ModelParticipant:
         self.keep_frames = keep_frames
         self.trial_timeout = trial_timeout
         self.acknowledge, self.entry_turn = acknowledge, entry_turn
+        # Its simulated human (bots/frame_human.py); without one, greedy with `noise`.
+        self.human = human or FrameHuman(noise=noise)
+        if self.human.kb_delay is not None:
+            self.kb_delay = self.human.kb_delay
         self.frames: dict[str, list[dict[str, Any]]] = {}  # trial id -> every frame (keep_frames)
         self.kbs: dict[str, dict[int, dict[str, str]]] = {}  # trial id -> tick -> KB (keep_frames)
         self.token: str | None = None
@@ -125,7 +131,8 @@ class ModelParticipant:
         """A fresh mind per trial (attempt), seeded by participant seed and trial order."""
         self.trials_played += 1
         rng = make_rng(self.seed, "participant", self.trials_played)
-        return ModelMind(self.kitchen_for(trial.layout), rng, self.noise)
+        h = self.human
+        return ModelMind(self.kitchen_for(trial.layout), rng, h.noise, epsilon=h.epsilon, fov_degrees=h.fov_degrees)
 
     def ws_url(self, trial_id: str) -> str:
         return self.base_url.replace("http", "ws", 1) + f"/ws/trials/{trial_id}?token={self.token}"

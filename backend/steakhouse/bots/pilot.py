@@ -28,6 +28,7 @@ from typing import Any
 import httpx
 import pandas as pd
 
+from steakhouse.agents.humans import Population
 from steakhouse.analysis import Analysis, AnalysisSpec, run
 from steakhouse.analysis.report import Block, Heading, Paragraph, ReportFiles, write_report
 from steakhouse.bots.participant import BotReport
@@ -252,6 +253,7 @@ def run_pilot(
     on_done: Callable[[BotReport], None] | None = None,
     simulated_clock: bool = False,
     prefix: str | None = None,
+    population: Population | None = None,
 ) -> PilotResult:
     """`simulated_clock`: the server runs on it (local_server(simulated_seed=...)): the
     participants acknowledge every frame and enter in order. `prefix` of the recruitment ids
@@ -269,12 +271,15 @@ def run_pilot(
             concurrency=concurrency,
             on_done=on_done,
             simulated_clock=simulated_clock,
+            population=population,
         )
     )
     download_exports(base_url, admin_token, study, out)
     frame, notes = pilot_frame(out / "trials.csv", prefix, dvs)
     quality = pilot_quality(frame, "simulated" if simulated_clock else "wall")
-    human = {"model": "greedy", "noise_mean": noise, "kb_delay": kb_delay}
+    human: dict[str, Any] = (
+        {"human": "greedy", "noise_mean": noise, "kb_delay": kb_delay} if population is None else population.describe()
+    )
     # Subjects by recruitment id (the pilot's own, pilot-SEED-i), not the server's random
     # participant ids: the same participants in the same order on every run.
     spec = AnalysisSpec(dvs=list(dvs), within=list(within), subject=EXTERNAL_ID, drop_incomplete=True)
@@ -289,7 +294,10 @@ def run_pilot(
 
 def quality_blocks(quality: PilotQuality, human: dict[str, Any]) -> list[Block]:
     """The top of report.md: can these numbers be trusted, and who played."""
-    who = ", ".join(f"{k} {v}" for k, v in human.items())
+    who = ", ".join(f"{k} {v}" for k, v in human.items() if k != "population")
+    traits = human.get("population") or {}
+    if traits:
+        who += " with " + ", ".join(f"{k} ~ N({v['mean']:g}, {v['sd']:g})" for k, v in traits.items())
     return [
         Heading(1, "Simulated pilot" + ("" if quality.estimate else ": not an estimate")),
         Paragraph(quality.headline()),

@@ -7,6 +7,8 @@ import secrets
 from collections.abc import Callable
 from typing import Any
 
+from steakhouse.agents.humans import Population
+from steakhouse.bots.frame_human import participant_human
 from steakhouse.bots.mind import noise_levels
 from steakhouse.bots.participant import BotReport, ModelParticipant
 from steakhouse.domain.seeding import make_rng
@@ -32,12 +34,14 @@ async def run_bots(
     concurrency: int | None = None,
     on_done: Callable[[BotReport], None] | None = None,
     simulated_clock: bool = False,
+    population: Population | None = None,
 ) -> list[BotReport]:
     """Run `n` participants (seeds seed … seed+n-1), at most `concurrency` at once (default all),
     started `stagger_s` apart; one report each, in participant order. `on_done` is called as
     each finishes. `simulated_clock` (a pilot's own server, server/game/sim_clock.py): every
     frame is acknowledged and participants enter one after another in order, so the run does not
-    depend on how the machine schedules them."""
+    depend on how the machine schedules them. `population`: each participant draws its simulated
+    human from it once (bots/frame_human.py); without one, greedy participants with `noise`."""
     if n < 1:
         raise ValueError(f"need at least one participant, got {n}")
     prefix = prefix or f"bot-{secrets.token_hex(3)}"
@@ -55,6 +59,7 @@ async def run_bots(
                 seed=seed + i,
                 noise=participant_noise(seed + i, noise),
                 kb_delay=kb_delay,
+                human=None if population is None else participant_human(population, seed + i, noise),
                 acknowledge=simulated_clock,
                 entry_turn=(turns[i], turns[i + 1]) if simulated_clock else None,
             )

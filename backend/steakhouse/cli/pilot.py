@@ -27,6 +27,12 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from steakhouse.cli.experiments.common import add_human_options
+
+if TYPE_CHECKING:
+    from steakhouse.agents.humans import Population
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -48,6 +54,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--json", action="store_true", help="the analyze JSON plus n and seed on stdout")
     parser.add_argument("--noise", type=float, default=0.1, help="mean chance of a random or late pick (default 0.1)")
+    add_human_options(parser)
+    parser.add_argument(
+        "--population",
+        action="append",
+        default=[],
+        metavar="TRAIT=MEAN:SD",
+        help="a trait of the human model drawn once per participant (repeatable; greedy, epsilon, mismatch)",
+    )
     parser.add_argument(
         "--wall-clock",
         action="store_true",
@@ -62,6 +76,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--concurrency", type=int, default=4, help="participants playing at once (default 4)")
     parser.add_argument("--studies-dir", type=Path, default=None, help="study configs (default the repo's studies/)")
     parser.set_defaults(func=run)
+
+
+def population_of(args: argparse.Namespace) -> Population | None:
+    """The participants' population (None: greedy with --noise); ValueError if malformed."""
+    from steakhouse.agents.humans import parse_population
+    from steakhouse.bots.frame_human import check_pilot_model
+
+    if args.human == "greedy" and not args.human_param and not args.population:
+        return None
+    check_pilot_model(args.human)
+    fixed = []
+    for key, value in args.human_param:
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise ValueError(f"--human-param {key}={value!r}: give a number")
+        fixed.append(f"{key}={value}:0")
+    return parse_population(args.human, [*fixed, *args.population])
 
 
 def _problem(message: str, code: int) -> int:
@@ -88,6 +118,10 @@ def run(args: argparse.Namespace) -> int:
     if args.concurrency < 1 or (args.tick_hz is not None and not 0 < args.tick_hz <= 60):
         return _problem("--concurrency must be >= 1 and --tick-hz in (0, 60]", 2)
     try:
+        population = population_of(args)
+    except ValueError as exc:
+        return _problem(str(exc), 2)
+    try:
         config = find_study(args.study, args.studies_dir)
     except StudyError as exc:
         return _problem("; ".join(exc.problems), 1)
@@ -112,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
             simulated_clock=simulated,
             # A fresh database each time: the same ids, so the same trial seeds, on every run.
             prefix=f"pilot-{args.seed}" if simulated else None,
+            population=population,
         )
 
     try:

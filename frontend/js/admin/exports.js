@@ -185,6 +185,13 @@ const PILOT_POLL_MS = 2000;
 function pilotPanel(slug) {
   const n = h("input", { type: "number", min: 2, max: 200, value: 12, testid: "pilot-n", "aria-label": "participants" });
   const seed = h("input", { type: "number", min: 0, value: 0, testid: "pilot-seed", "aria-label": "seed" });
+  // Who the model participants are (bots/frame_human.py): a model and its traits, TRAIT=MEAN:SD.
+  const human = h(
+    "select",
+    { testid: "pilot-human", "aria-label": "simulated human" },
+    ["greedy", "epsilon", "mismatch"].map((m) => h("option", { value: m }, m)),
+  );
+  const population = h("input", { type: "text", placeholder: "e.g. epsilon=0.1:0.05", testid: "pilot-population", "aria-label": "population" });
   const status = h("p", { class: "pilot-status", role: "status", testid: "pilot-status" });
   const body = h("div", { testid: "pilot-results" });
   const run = h("button", { testid: "pilot-run" }, "Run pilot");
@@ -207,9 +214,20 @@ function pilotPanel(slug) {
       return;
     }
     say(`Pilot of ${pilot.n} model participants (seed ${pilot.seed}): model of the human, not people.`, "done");
+    const q = pilot.quality;
+    const quality = q
+      ? h(
+          "p",
+          { class: q.estimate ? "muted" : "message", testid: "pilot-quality" },
+          `Deadline misses ${(100 * (q.deadline_miss_rate ?? NaN)).toFixed(2)} %, trials completed ` +
+            `${(100 * (q.completion_rate ?? NaN)).toFixed(1)} % (${q.clock} clock). ` +
+            (q.estimate ? "An estimate under the model participants." : `Not an estimate: ${q.problems.join("; ")}.`) +
+            ` Participants: ${JSON.stringify(pilot.human ?? {})}.`,
+        )
+      : null;
     const report = h("button", { class: "secondary", testid: "pilot-report" }, "Open the pilot's report");
     report.onclick = openReport(report, `/api/admin/pilots/${encodeURIComponent(id)}/report.html`);
-    mount(body, h("p", {}, report), dvBlocks(dvResults(pilot), null));
+    mount(body, quality, h("p", {}, report), dvBlocks(dvResults(pilot), null));
   }
   const list = `/api/admin/studies/${encodeURIComponent(slug)}/pilots`;
   /** This server's latest pilot of the study (a reload finds the running one and its progress). */
@@ -221,7 +239,8 @@ function pilotPanel(slug) {
     run.disabled = true;
     say("Starting the pilot…", "info");
     try {
-      const pilot = await adminApi.post(list, { n: Number(n.value), seed: Number(seed.value) });
+      const traits = population.value.split(/[\s,]+/).filter(Boolean);
+      const pilot = await adminApi.post(list, { n: Number(n.value), seed: Number(seed.value), human: human.value, population: traits });
       await poll(pilot.pilot_id);
     } catch (err) {
       run.disabled = false;
@@ -235,7 +254,15 @@ function pilotPanel(slug) {
     "div",
     { class: "pilot", testid: "pilot" },
     h("h3", {}, "Simulated pilot"),
-    h("div", { class: "actions" }, h("label", {}, "n ", n), h("label", {}, "seed ", seed), run),
+    h(
+      "div",
+      { class: "actions" },
+      h("label", {}, "n ", n),
+      h("label", {}, "seed ", seed),
+      h("label", {}, "human ", human),
+      h("label", {}, "traits ", population),
+      run,
+    ),
     status,
     body,
   );

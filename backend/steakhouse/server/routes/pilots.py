@@ -17,7 +17,7 @@ import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, HTTPException, Request, Response, status
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from steakhouse.server.deps import SessionDep, require_admin
 from steakhouse.server.routes.exports import NO_STORE
@@ -36,6 +36,19 @@ class PilotCreate(BaseModel):
 
     n: JsonInt = Field(ge=2, le=MAX_N, description="model participants")
     seed: JsonInt = Field(default=0, ge=0, le=2**31 - 1)
+    human: str = Field(default="greedy", max_length=32, description="simulated human: greedy, epsilon, mismatch")
+    population: list[Annotated[str, Field(max_length=64)]] = Field(
+        default_factory=list, max_length=8, description="traits drawn per participant, TRAIT=MEAN:SD"
+    )
+
+    @model_validator(mode="after")
+    def _playable(self) -> PilotCreate:
+        from steakhouse.agents.humans import parse_population
+        from steakhouse.bots.frame_human import check_pilot_model
+
+        check_pilot_model(self.human)  # a ValueError is a 422 naming the models a pilot plays
+        parse_population(self.human, self.population)
+        return self
 
 
 class PilotPublic(BaseModel):
@@ -82,7 +95,7 @@ async def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner:
     if problem is not None:  # checked before starting: the child would fail after a minute with it
         raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=problem)
     try:
-        pilot = runner.start(slug, n=body.n, seed=body.seed)
+        pilot = runner.start(slug, n=body.n, seed=body.seed, human=body.human, population=tuple(body.population))
     except PilotBusy as exc:
         raise HTTPException(status.HTTP_409_CONFLICT, detail=str(exc)) from None
     return PilotPublic(**pilot.public())

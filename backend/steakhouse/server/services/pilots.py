@@ -40,6 +40,8 @@ class Pilot:
     n: int
     seed: int
     out: Path
+    human: str = "greedy"  # the participants' simulated human (bots/frame_human.py)
+    population: tuple[str, ...] = ()  # its traits, TRAIT=MEAN:SD
     status: str = "running"  # running | done | failed
     done: int = 0
     error: str | None = None
@@ -61,7 +63,7 @@ class Pilot:
             # Deadline misses, completion, and whether the result may be called an estimate
             # (bots/pilot.py PilotQuality); which model participants played.
             "quality": None if self.result is None else self.result.get("quality"),
-            "human": None if self.result is None else self.result.get("human"),
+            "human": self.result.get("human") if self.result else {"human": self.human, "population": self.population},
             "results": results,
         }
 
@@ -92,13 +94,13 @@ class PilotRunner:
         """This server's pilots of `study`, newest first (a reloaded dashboard finds its own)."""
         return [p for p in reversed(self.pilots.values()) if p.study == study]
 
-    def start(self, study: str, *, n: int, seed: int) -> Pilot:
+    def start(self, study: str, *, n: int, seed: int, human: str = "greedy", population: tuple[str, ...] = ()) -> Pilot:
         with self._lock:
             if self.running() is not None:
                 raise PilotBusy("a pilot is already running on this server; wait for it to finish")
             pilot_id = f"pl_{secrets.token_hex(6)}"
             out = self.settings.data_dir / "pilots" / pilot_id
-            pilot = Pilot(pilot_id, study, n, seed, out)
+            pilot = Pilot(pilot_id, study, n, seed, out, human=human, population=population)
             self.pilots[pilot_id] = pilot
         run = asyncio.run_coroutine_threadsafe(self._run(pilot), self._loop)
         self._runs.add(run)
@@ -122,6 +124,9 @@ class PilotRunner:
             "--json",
             "--studies-dir",
             str(self.settings.studies_dir),
+            "--human",
+            pilot.human,
+            *(f"--population={trait}" for trait in pilot.population),
         ]
         try:
             process = await asyncio.create_subprocess_exec(
