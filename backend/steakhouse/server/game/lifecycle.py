@@ -31,13 +31,17 @@ from steakhouse.server.game.sim_clock import TickedRunClock
 from steakhouse.server.game.storage import TrialStorage, Write
 from steakhouse.server.game.transport import Watchers
 from steakhouse.store import trials as trial_store
-from steakhouse.store.leases import Lease, LeaseLost
+from steakhouse.store.leases import LEASE_S, Lease, LeaseLost
 
 log = logging.getLogger(__name__)
 
 RUNNING, PAUSED, DONE, ABANDONED = trial_store.RUNNING, trial_store.PAUSED, trial_store.DONE, trial_store.ABANDONED
 FLUSH_INTERVAL_S = 0.5
 MAX_FLUSH_BACKOFF_S = 5.0
+# Leases not confirmed for this long (the process was frozen or starved): the next frame waits
+# for a write that proves the lease is still this instance's. Half the lease leaves room for
+# the instances' clocks to differ (expiry is wall-clock, checked by the taker).
+CONFIRM_AFTER_S = LEASE_S / 2
 
 
 def _phase(trial_id: str) -> float:
@@ -87,6 +91,8 @@ class TrialLifecycle:
         self.stopping = False
         self._write_lock = asyncio.Lock()
         self._flusher: asyncio.Task[None] | None = None
+        # When every live trial's lease was last renewed by a write that succeeded.
+        self.leases_confirmed_at = time.monotonic()
 
     def start(self) -> None:
         self._flusher = asyncio.create_task(self._flush_forever(), name="trial-flusher")
@@ -155,6 +161,10 @@ class TrialLifecycle:
                         await asyncio.sleep(delay)
                 if live.status != RUNNING or live.generation != generation:
                     return
+                if time.monotonic() - self.leases_confirmed_at >= CONFIRM_AFTER_S and not await self._still_ours(live):
+                    return
+                if live.status != RUNNING or live.generation != generation:
+                    return
                 now = time.monotonic()
                 lateness_ms = 0.0 if live.simulated else max(0.0, now - live.next_at) * 1000.0
                 if isinstance(live.clock, TickedRunClock):
@@ -166,7 +176,10 @@ class TrialLifecycle:
                     return
                 live.next_at += live.period
                 if live.next_at < time.monotonic():  # behind schedule: never burst to catch up
-                    live.next_at = time.monotonic()
+                    live.next_at = now + live.period
+                # Always yield, so the sender writes this tick's frame before the next tick can
+                # replace it in the outbox (a late loop skipped a frame number: 107 -> 109).
+                await asyncio.sleep(0)
         except asyncio.CancelledError:
             raise
         except Exception:
@@ -185,6 +198,19 @@ class TrialLifecycle:
             await asyncio.wait([live.pending.future])  # not cancelled if this task is (a pause)
         if live.conn is not None:
             await live.replies.wait_for(live.runner.state.tick, live.trial_id)
+
+    async def _still_ours(self, live: LiveTrial) -> bool:
+        """Before a frame leaves after a freeze: write (which fences and renews) and see whether
+        the lease is still this instance's. False: lost, the trial is dropped here. With the
+        database failing the trial plays on from memory (nobody can take it over without the
+        database, and every write stays fenced)."""
+        if not self.health.ok:
+            return True
+        try:
+            return await self.persist(live, status=None)
+        except Exception as exc:
+            log.warning("trial %s: confirming its lease failed: %s", live.trial_id, exc)
+            return True
 
     def broadcast(self, live: LiveTrial, *, lateness_ms: float | None) -> None:
         if self.watchers.watched(live.trial_id):
@@ -268,6 +294,7 @@ class TrialLifecycle:
         False when its lease was lost (the trial is dropped here); raises on database errors."""
         async with self._write_lock:
             write = live.take_write(status)
+            started = time.monotonic()
             try:
                 lost = await asyncio.to_thread(self.storage.write, [write])
             except Exception as exc:
@@ -278,6 +305,8 @@ class TrialLifecycle:
         if lost:
             self.lost(live)
             return False
+        if len(self.live) == 1:  # this write renewed the only lease there is
+            self.leases_confirmed_at = started
         return True
 
     async def _flush_forever(self) -> None:
@@ -304,7 +333,9 @@ class TrialLifecycle:
                 else:
                     idle.append(live.lease)
             if not taken and not idle:
+                self.leases_confirmed_at = time.monotonic()  # no lease to lose
                 return
+            started = time.monotonic()
             try:
                 lost = await asyncio.to_thread(self.storage.write, [w for _, w in taken], renew=idle)
             except Exception as exc:
@@ -313,6 +344,7 @@ class TrialLifecycle:
                 self.health.failed(exc)
                 raise
             self.health.succeeded()
+            self.leases_confirmed_at = started
         for trial_id in lost:
             gone = self.live.get(trial_id)
             if gone is not None:
