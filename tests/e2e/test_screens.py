@@ -298,7 +298,9 @@ def test_a_full_hd_window_gets_a_kitchen_scaled_to_it(browser: Browser, screens_
         big = assert_fits(page)
         canvas_w, canvas_h = _size(big["canvas"])
         room_w, room_h = big["panel"][0] - big["canvas"][0], 1080 - big["canvas"][1]
-        assert canvas_w >= 0.8 * room_w or canvas_h >= 0.8 * room_h, f"canvas {canvas_w}x{canvas_h} in {room_w}x{room_h}"
+        assert canvas_w >= 0.8 * room_w or canvas_h >= 0.8 * room_h, (
+            f"canvas {canvas_w}x{canvas_h} in {room_w}x{room_h}"
+        )
 
 
 def test_a_phone_turned_to_landscape_mid_trial_keeps_every_control_in_view(

@@ -58,7 +58,9 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path: Path) -> None:
 
 def test_an_existing_cluster_by_its_address() -> None:
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None, silence_logs=40) as c:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"}
+    ) as c:
         jobs = [(PRACTICE, make_config("greedy"), seed, None) for seed in (4, 5)]
         remote = map_ordered(run_one, jobs, workers=1, scheduler=c.scheduler_address)
         local = map_ordered(run_one, jobs, workers=1)
