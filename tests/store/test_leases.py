@@ -2,16 +2,28 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import pytest
 from steakhouse.store import leases, trials
 from steakhouse.store.db import Database
+from steakhouse.store.presence import Presence
 
 from tests.store.test_store_data import TRIAL, make_participant
 
 NOW = 1_000_000.0
 
 
-def test_a_lease_is_taken_once_until_it_lapses(db: Database) -> None:
+@pytest.fixture
+def a_present(db: Database) -> Iterator[Presence]:
+    """Instance "a" alive: holding its presence lock (PostgreSQL; a no-op on SQLite)."""
+    presence = Presence(db.engine, "a")
+    presence.hold()
+    yield presence
+    presence.release()
+
+
+def test_a_lease_is_taken_once_until_it_lapses(db: Database, a_present: Presence) -> None:
     make_participant(db)
     with db.session() as s:
         a = leases.acquire(s, trial_id=TRIAL, owner="a", now=NOW)
@@ -31,7 +43,7 @@ def test_a_lease_is_taken_once_until_it_lapses(db: Database) -> None:
         s.commit()
 
 
-def test_renewal_keeps_a_lapsed_lease_nobody_took(db: Database) -> None:
+def test_renewal_keeps_a_lapsed_lease_nobody_took(db: Database, a_present: Presence) -> None:
     make_participant(db)
     with db.session() as s:
         a = leases.acquire(s, trial_id=TRIAL, owner="a", now=NOW)

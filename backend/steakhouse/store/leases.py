@@ -8,10 +8,11 @@ that was frozen or cut off while another took over can never write over the new 
 epoch is stale, its write is refused, it drops the trial.
 
 A lease can be taken when it is free, expired (its owner stopped renewing: dead or frozen), held
-by the same owner name (a restarted instance), or when the trial is paused (its participant is
-away, so nothing runs: the instance they reconnect to takes it). Renewing needs only the same
-(owner, epoch), even past the expiry: an owner that lost the database for a while and was not
-replaced keeps its trials. Expiry uses the instances' wall clocks (unix time): they only decide
+by the same owner name (a restarted instance), held by an owner whose database session is gone
+(killed: store/presence.py, PostgreSQL's advisory locks), or when the trial is paused (its
+participant is away, so nothing runs: the instance they reconnect to takes it). Renewing needs
+only the same (owner, epoch), even past the expiry: an owner that lost the database for a while
+and was not replaced keeps its trials. Expiry uses the instances' wall clocks (unix time): they only decide
 when a lease may be taken over, never whether a write is safe (the epoch does).
 """
 
@@ -26,6 +27,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from steakhouse.store.models import Trial, TrialLease
+from steakhouse.store.presence import owner_present
 
 PAUSED = "paused"
 LEASE_S = 3.0  # a lease not renewed for this long may be taken over (renewed with each flush)
@@ -73,7 +75,8 @@ def acquire(session: Session, *, trial_id: str, owner: str, now: float, ttl: flo
             assert row is not None
     if row.owner not in (None, owner) and row.expires_at > now:
         status = session.scalar(select(Trial.status).where(Trial.id == trial_id))
-        if status != PAUSED:
+        # An owner whose database session is gone (killed) is not waited for (store/presence.py).
+        if status != PAUSED and owner_present(session, row.owner):
             raise LeaseHeld(trial_id, row.owner, row.expires_at - now)
     row.owner, row.epoch, row.expires_at = owner, row.epoch + 1, now + ttl
     session.flush()

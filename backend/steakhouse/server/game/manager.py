@@ -62,6 +62,7 @@ from steakhouse.server.services.trial_params import TrialRuntime
 from steakhouse.server.state import AppState
 from steakhouse.store import trials as trial_store
 from steakhouse.store.leases import Lease, LeaseHeld
+from steakhouse.store.presence import Presence
 
 log = logging.getLogger(__name__)
 
@@ -103,6 +104,8 @@ class TrialManager:
         self.instance_id = self.settings.instance_id or default_instance_id(self.settings.port)
         # SQLite: `steakhouse serve` holds the file's instance lock, so this is the only one.
         self.only_instance = is_sqlite(self.settings.resolved_database_url)
+        # Held before any lease is taken: another instance sees at once when this one is gone.
+        self.presence = Presence(app_state.db.engine, self.instance_id)
         self.sim_clock = app_state.sim_clock  # a pilot's in-process server only (sim_clock.py)
         if self.sim_clock is not None:
             check_database(self.settings.resolved_database_url)
@@ -114,6 +117,7 @@ class TrialManager:
     # -- startup and shutdown ------------------------------------------------------------------
     async def start(self) -> None:
         log.info("instance %s", self.instance_id)
+        await asyncio.to_thread(self.presence.hold)
         await asyncio.to_thread(self.storage.recover, self.instance_id, only_instance=self.only_instance)
         found = await self._sweep()
         if found:
@@ -136,6 +140,7 @@ class TrialManager:
         while True:
             await asyncio.sleep(SWEEP_INTERVAL_S)
             try:
+                await asyncio.to_thread(self.presence.keep)
                 await self._sweep()
                 self.trials.health.succeeded()
             except Exception as exc:
@@ -175,6 +180,7 @@ class TrialManager:
         await self.trials.stop()
         self.watchers.close_all(1012, "server restart")
         await self.pool.shutdown()
+        await asyncio.to_thread(self.presence.release)
 
     async def _dormant_grace(self, trial_id: str, grace_s: float) -> None:
         await asyncio.sleep(grace_s)
