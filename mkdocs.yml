@@ -43,6 +43,7 @@ nav:
       - Simulation and experiments: guide/simulation.md
       - Sweeps beyond one machine: beyond-one-machine.md
       - How the robot plans: guide/planner.md
+      - Simulated humans unlike the robot's model: guide/human-models.md
       - Environments for training agents: environments.md
       - Layouts and Overcooked-AI files: layouts.md
       - The participant's experience: participant-experience.md
