@@ -56,3 +56,22 @@ def test_the_table_names_the_human(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = simulate(capsys, "--human", "boltzmann", "--human-param", "tau=2")
     assert code == 0, err
     assert out.splitlines()[-1] == "simulated human: boltzmann(tau=2.0)"
+
+
+def test_paper_table_plays_the_chosen_human() -> None:
+    from steakhouse.agents.humans import make_human
+    from steakhouse.domain.layout import resolve_layout
+    from steakhouse.sim.experiment import paper_table
+
+    fast = {"n_rollouts": 1, "rollout_depth": 2, "abstract_depth": 3}
+    layouts = [resolve_layout("practice")]
+    greedy = paper_table(layouts, runs=1, seed=0, params=fast)
+    slow = paper_table(layouts, runs=1, seed=0, params=fast, human=make_human("slow", {"k": 3}))
+    assert greedy.to_json()["human"] == "greedy" and slow.to_json()["human_params"] == {"k": 3}
+    assert [r.digest for r in slow.results] != [r.digest for r in greedy.results]
+
+
+def test_paper_table_refuses_a_bad_human(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["experiment", "paper-table", "--runs", "1", "--human", "slo"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "unknown human model 'slo' (did you mean 'slow'?)" in err

@@ -52,7 +52,7 @@ def robustness_figure(data: dict[str, Any], sweeps: Sequence[Sweep] = SWEEPS) ->
     axes[0][0].legend(fontsize=7, loc="best")
     fig.suptitle(
         f"FOV-aware advantage by human model (below 0: fov_aware better; filled: p < .05; "
-        f"{data['runs']} runs x {len(data['kitchens'])} held-out kitchens)",
+        f"{data['runs']} episode seed(s) x {len(data['kitchens'])} held-out kitchens)",
         fontsize=9,
     )
     return fig

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from steakhouse.agents.humans import GREEDY, HumanSpec
 from steakhouse.domain.layout import Layout, available_layouts, generate_layout, sim_set
 from steakhouse.sim.episode import EpisodeResult
 from steakhouse.sim.runner import Summary, episode_jobs, make_config, map_ordered, run_one, summarise
@@ -55,6 +56,7 @@ class PaperTable:
     overall: list[Summary]
     paired: dict[str, Any]  # metric -> paired test over all layouts
     paired_per_layout: dict[str, dict[str, Any]]  # layout -> metric -> paired test
+    human: HumanSpec = GREEDY  # the simulated human of every episode
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -63,6 +65,7 @@ class PaperTable:
             "overall": [s.to_dict() for s in self.overall],
             "paired_test": self.paired,
             "paired_test_per_layout": self.paired_per_layout,
+            **self.human.describe(),
             "episodes": [r.summary() for r in self.results],
         }
 
@@ -103,10 +106,15 @@ def paper_table(
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[EpisodeResult], None] | None = None,
+    human: HumanSpec = GREEDY,
 ) -> PaperTable:
+    """`human`: the simulated human both planners play with (agents/humans/; greedy, the robot's
+    own model, by default)."""
     # Both planners' episodes in one sweep: one cluster, and no worker idles between planners.
     jobs = [
-        job for planner in PLANNERS for job in episode_jobs(layouts, make_config(planner, params), runs, seed, clock)
+        job
+        for planner in PLANNERS
+        for job in episode_jobs(layouts, make_config(planner, params, human=human), runs, seed, clock)
     ]
     results = map_ordered(run_one, jobs, workers=workers, scheduler=scheduler, progress=progress)
     per_layout = {
@@ -118,6 +126,7 @@ def paper_table(
         overall=summarise(results, by=("planner",)),
         paired={m: paired_test(results, m) for m in METRICS},
         paired_per_layout=per_layout,
+        human=human,
     )
 
 

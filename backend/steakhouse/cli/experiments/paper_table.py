@@ -9,7 +9,7 @@ import json
 import sys
 import time
 
-from steakhouse.cli.experiments.common import add_sweep_options, progress_bar
+from steakhouse.cli.experiments.common import add_human_options, add_sweep_options, human_from_args, progress_bar
 from steakhouse.cli.params import parse_param
 from steakhouse.cli.simulate import _emit, _positive_int
 
@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--runs", type=_positive_int, default=10, help="episodes per layout and planner (default 10)")
     t.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
     add_sweep_options(t)
+    add_human_options(t)
     t.add_argument(
         "--param",
         action="append",
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
         return 2
     try:
+        human = human_from_args(args)
         with progress_bar(len(layouts) * args.runs * len(PLANNERS)) as progress:
             table = paper_table(
                 layouts,
@@ -67,10 +69,12 @@ def run(args: argparse.Namespace) -> int:
                 workers=args.workers,
                 scheduler=args.scheduler,
                 progress=progress,
+                human=human,
             )
     except (KeyError, ValueError) as exc:
         print(f"steakhouse experiment: error: {exc}", file=sys.stderr)
         return 2
     if args.json:
         return _emit(json.dumps(table.to_json(), indent=2))
-    return _emit("\n".join([format_table(table.per_layout + table.overall), "", format_paired(table)]))
+    tables = [format_table(table.per_layout + table.overall), "", format_paired(table)]
+    return _emit("\n".join([*tables, "", f"simulated human: {human.label}"]))
