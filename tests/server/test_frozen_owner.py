@@ -11,11 +11,13 @@ from pathlib import Path
 
 import httpx
 import pytest
+from steakhouse.cli.cluster import LocalCluster
 from websockets.asyncio.client import ClientConnection, connect
 from websockets.exceptions import ConnectionClosed
 
 from tests.server.cluster_player import enter, write_study
 from tests.server.wsclient import recv
+from tests.utils.db import fresh_postgres
 from tests.utils.server import live_server
 
 TICK_HZ = 20.0
@@ -70,3 +72,41 @@ def test_a_frozen_instance_not_taken_over_skips_no_frame_number(studies: Path, t
 
         ticks = asyncio.run(go())
     assert ticks == list(range(ticks[0], ticks[0] + len(ticks))), ticks
+
+
+@pytest.mark.timeout(900)  # two instances start one after the other: minutes on a loaded machine
+def test_a_fenced_instance_sends_no_stale_frame(pg_url: str, studies: Path, tmp_path: Path) -> None:
+    with (
+        fresh_postgres(pg_url) as url,
+        LocalCluster(url, instances=2, serve_args=_args(studies), workdir=tmp_path, proxy=False) as cluster,
+    ):
+        first, second = cluster.instances["node1"], cluster.instances["node2"]
+
+        async def go() -> tuple[list[dict], int | None]:
+            async with httpx.AsyncClient(base_url=first.url, timeout=30) as http:
+                trial_id, token = await enter(http, "long", "frozen-taken")
+            path = f"/ws/trials/{trial_id}?token={token}"
+            old = await connect(first.url.replace("http", "ws") + path, ping_interval=None)
+            while (await recv(old, 20)).get("tick", 0) < 20:
+                pass
+            cluster.signal_instance("node1", signal.SIGSTOP)
+            await _drain(old, 0.5)  # what node1 sent before it froze
+            # node2 takes the trial once node1's lease has run out.
+            while True:
+                new = await connect(second.url.replace("http", "ws") + path, ping_interval=None)
+                first_message = await recv(new, 60)
+                if first_message["type"] == "frame":
+                    break
+                await _drain(new, 5)
+                await asyncio.sleep(0.3)
+            while (await recv(new, 60)).get("tick", 0) < first_message["tick"] + 10:
+                pass
+            cluster.signal_instance("node1", signal.SIGCONT)  # it wakes up believing it owns the trial
+            after = await _drain(old, 10)
+            await new.close()
+            return after, old.close_code
+
+        after, close_code = asyncio.run(go())
+    assert [m for m in after if m.get("type") == "frame"] == [], after
+    assert [m.get("code") for m in after] == ["owned_elsewhere"], after
+    assert close_code == 4503
