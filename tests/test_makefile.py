@@ -18,7 +18,9 @@ def test_first_run_announces_each_step(tmp_path: Path) -> None:
     venv = tmp_path / "venv"
     # --dry-run --always-make prints the recipe for a fresh venv without running it.
     proc = subprocess.run(
-        ["make", "--dry-run", "--always-make", f"VENV={venv}", f"{venv}/.installed"],
+        # --no-print-directory: under `make test` this is a sub-make, which would add its
+        # "Entering directory" lines to the recipe's.
+        ["make", "--no-print-directory", "--dry-run", "--always-make", f"VENV={venv}", f"{venv}/.installed"],
         cwd=REPO,
         capture_output=True,
         text=True,
