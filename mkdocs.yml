@@ -47,6 +47,7 @@ nav:
       - Environments for training agents: environments.md
       - Layouts and Overcooked-AI files: layouts.md
       - The participant's experience: participant-experience.md
+      - Reliability and hardening: reliability.md
   - Reference:
       - Command line: reference/cli.md
       - Study config: reference/study-config.md
