@@ -215,10 +215,13 @@ def test_budget_ms_from_config_uses_the_callers_clock() -> None:
 )
 @pytest.mark.parametrize("name", PLANNERS)
 def test_bad_parameters_name_the_field(name: str, params: dict, field: str) -> None:
-    with pytest.raises(ValidationError) as info:
+    # A bad value is pydantic's error with its location; an unknown key is refused before
+    # pydantic sees it, with a did-you-mean (ValueError) — either way the field is named.
+    with pytest.raises((ValidationError, ValueError)) as info:
         make_policy(name, K, params)
-    locs = [".".join(str(x) for x in e["loc"]) for e in info.value.errors()]
-    assert any(field in loc for loc in locs), locs
+    if isinstance(info.value, ValidationError):
+        locs = [".".join(str(x) for x in e["loc"]) for e in info.value.errors()]
+        assert any(field in loc for loc in locs), locs
     assert field in str(info.value)
 
 

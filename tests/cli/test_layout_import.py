@@ -113,5 +113,6 @@ def test_layout_files_in_a_folder_are_listed_and_named(tmp_path: Path, capsys: p
     (tmp_path / "10x15_steak.layout").write_text((DATA / "10x15_steak.layout").read_text(encoding="utf-8"))
     code, out, err = run(capsys, "list", "--layouts-dir", str(tmp_path))
     assert code == 0, err
-    assert out.startswith("10x15_steak")
+    # A lab's folder adds to the shipped layouts: its file is listed beside them.
+    assert any(line.startswith("10x15_steak") for line in out.splitlines()), out
     assert "10x15_steak" in available_layouts(tmp_path)  # so a study can name it

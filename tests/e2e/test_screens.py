@@ -50,7 +50,8 @@ consent = "Touch test."
 instructions = "Touch test."
 [practice]
 layout = "practice"
-horizon = 40
+# 12 s at TICK_HZ: room for 15 taps of one a tick when a loaded machine makes the page miss ticks.
+horizon = 120
 [factors]
 planner = ["greedy"]
 layout = ["island_1"]

@@ -2,8 +2,10 @@
 
 The schemas' rule (schemas/text.py) covers bodies; a path parameter or query value reaches a
 database lookup as well (`GET /api/admin/studies/a%00b` was a 500 on PostgreSQL, which stores no
-NUL), so the same rule is applied to the URL before any route runs: a 422 naming where, for a
-websocket a refused handshake (403).
+NUL), so the same rule is applied to the URL before any route runs. A path that holds one names
+no resource there can be (every id and slug is refused such characters when it is made): 404,
+with the reason, as the routes document. A query value that holds one: 422 naming the query. A
+websocket: a refused handshake.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from steakhouse.server.schemas.text import control_in
 
 
 def url_problem(scope: Scope) -> dict[str, object] | None:
-    """The 422 problem for this request's URL, or None when it holds no control character."""
+    """The problem with this request's URL (`loc` says path or query), or None when it holds no
+    control character."""
     char = control_in(scope.get("path", ""))
     where: list[str] = ["path"]
     if char is None:
@@ -44,7 +47,7 @@ class UrlGuardMiddleware:
             await send(
                 {
                     "type": "http.response.start",
-                    "status": 422,
+                    "status": 404 if problem["loc"] == ["path"] else 422,
                     "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())],
                 }
             )
