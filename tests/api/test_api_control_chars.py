@@ -132,11 +132,13 @@ def test_study_upload_refuses_controls_in_toml_text_escapes_and_json(server: Liv
 
 
 def test_urls_with_control_characters_are_refused(server: LiveServer) -> None:
+    # A query value with one is refused (422 naming the query); a path with one names nothing
+    # there can be: 404 (NUL before any route, the others from the route's own lookup).
     with server.client() as http:
         for char in CONTROLS:
             quoted = f"%{ord(char):02X}"
-            _refused(http.get(f"/api/admin/studies/a{quoted}b", headers=server.admin_headers), ["path"])
-            _refused(http.get(f"/api/studies/a{quoted}b"), ["path"])
+            assert http.get(f"/api/admin/studies/a{quoted}b", headers=server.admin_headers).status_code == 404
+            assert http.get(f"/api/studies/a{quoted}b").status_code == 404
             _refused(http.get(f"/study/ctl?PROLIFIC_PID=a{quoted}b"), ["query"])
             _still_serves(http, server)
 
@@ -189,4 +191,15 @@ def test_any_id_with_a_control_character_is_a_422_never_a_500(
     with server.client() as http:
         response = http.post("/api/studies/ctl/participants", json={"external_ids": ids})
         assert response.status_code == 422, response.text
+        _still_serves(http, server)
+
+
+@pytest.mark.parametrize("char", ["%00", "%01", "%1F", "%7F"])
+def test_a_control_character_in_a_path_finds_nothing_never_a_500(server: LiveServer, char: str) -> None:
+    # NUL is refused before any route (no database text can hold it); the others reach the route,
+    # which finds no such study: a 404 either way, on both databases, and the server goes on.
+    with server.client() as http:
+        response = http.get(f"/api/studies/a{char}b")
+        assert response.status_code == 404, response.text
+        assert isinstance(response.json()["detail"], str)
         _still_serves(http, server)

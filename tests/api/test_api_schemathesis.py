@@ -27,14 +27,15 @@ SEED = 20261215
 # A 413 is a right answer to a schema-violating body (one over the route's limit), and a 5xx
 # never is (stricter than schemathesis' default). Some operations check their input against
 # the data, beyond what a schema can say: a study config (every problem listed as 422), the
-# analysis of a study without finished trials or of a column the data lacks; a schema-valid
+# analysis of a study without finished trials or of a column the data lacks, a pilot's human model
+# and population (trait names the model must know); a schema-valid
 # request refused with 422 is right there.
 CONFIG = r"""
 [checks.negative_data_rejection]
 expected-statuses = [400, 401, 403, 404, 405, 406, 409, 413, 415, 422, 428, 429]
 
 [[operations]]
-include-path-regex = "^/api/admin/studies/\\{slug\\}(/analysis.*)?$"
+include-path-regex = "^/api/admin/studies/\\{slug\\}(/analysis.*|/pilots)?$"
 checks.positive_data_acceptance.expected-statuses = ["2XX", 401, 403, 404, 409, 422, 429]
 """
 

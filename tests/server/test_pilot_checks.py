@@ -52,7 +52,7 @@ def test_routes_refuse_early_and_list_the_study_pilots(tmp_path: Path) -> None:
     ):
         assert http.put("/api/admin/studies/pasted", json={"toml": dashboard_only}).status_code in (200, 201)
         refused = http.post("/api/admin/studies/pasted/pilots", json={"n": 2})
-        assert refused.status_code == 422
+        assert refused.status_code == 409
         assert "is not in" in refused.json()["detail"]
         assert http.get("/api/admin/studies/pasted/pilots").json() == []
         assert http.get("/api/admin/studies/quick/pilots").json() == []

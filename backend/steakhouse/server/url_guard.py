@@ -2,10 +2,12 @@
 
 The schemas' rule (schemas/text.py) covers bodies; a path parameter or query value reaches a
 database lookup as well (`GET /api/admin/studies/a%00b` was a 500 on PostgreSQL, which stores no
-NUL), so the same rule is applied to the URL before any route runs. A path that holds one names
-no resource there can be (every id and slug is refused such characters when it is made): 404,
-with the reason, as the routes document. A query value that holds one: 422 naming the query. A
-websocket: a refused handshake.
+NUL). In a query value every control character is refused, as in a body: a 422 naming the query.
+In the path only NUL is: it is the one character a database text column cannot hold, so a lookup
+would fail instead of finding nothing, and since no id or slug may contain it (they are refused
+such characters when they are made) the answer is a 404 with the reason. Any other control
+character in a path reaches its route, which finds nothing and answers as it documents. A
+websocket with either is refused at the handshake.
 """
 
 from __future__ import annotations
@@ -19,9 +21,8 @@ from steakhouse.server.schemas.text import control_in
 
 
 def url_problem(scope: Scope) -> dict[str, object] | None:
-    """The problem with this request's URL (`loc` says path or query), or None when it holds no
-    control character."""
-    char = control_in(scope.get("path", ""))
+    """The problem with this request's URL (`loc` says path or query), or None when it has none."""
+    char: str | None = "\x00" if "\x00" in scope.get("path", "") else None
     where: list[str] = ["path"]
     if char is None:
         query = unquote_plus(scope.get("query_string", b"").decode("latin-1"))
@@ -43,11 +44,14 @@ class UrlGuardMiddleware:
         elif scope["type"] == "websocket":
             await send({"type": "websocket.close", "code": 1008, "reason": "control character in the URL"})
         else:
-            body = json.dumps({"detail": [problem]}).encode()
+            in_path = problem["loc"] == ["path"]
+            # The shapes the routes document: a 404's detail is a sentence, a 422's a problem list.
+            detail = f"not found: the path {problem['msg']}" if in_path else [problem]
+            body = json.dumps({"detail": detail}).encode()
             await send(
                 {
                     "type": "http.response.start",
-                    "status": 404 if problem["loc"] == ["path"] else 422,
+                    "status": 404 if in_path else 422,
                     "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())],
                 }
             )

@@ -245,7 +245,7 @@ function pilotPanel(slug) {
     } catch (err) {
       run.disabled = false;
       // 422 before anything started: the reason the pilot cannot run (checked by the server).
-      say(err instanceof ApiError && err.status === 422 && typeof err.body?.detail === "string" ? `Cannot run a pilot: ${err.body.detail}` : err.message, "error");
+      say(err instanceof ApiError && (err.status === 409 || err.status === 422) && typeof err.body?.detail === "string" ? `Cannot run a pilot: ${err.body.detail}` : err.message, "error");
       if (err instanceof ApiError && err.status === 409) resume().catch(() => {});
     }
   };

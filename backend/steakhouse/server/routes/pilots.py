@@ -93,7 +93,8 @@ async def start_pilot(slug: str, body: PilotCreate, session: SessionDep, runner:
         raise HTTPException(status.HTTP_404_NOT_FOUND, detail=f"no study {slug!r}")
     problem = await asyncio.to_thread(pilot_problem, slug, runner.settings)
     if problem is not None:  # checked before starting: the child would fail after a minute with it
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=problem)
+        # 409: the request is well formed; the study, as it stands, cannot be piloted.
+        raise HTTPException(status.HTTP_409_CONFLICT, detail=problem)
     try:
         pilot = runner.start(slug, n=body.n, seed=body.seed, human=body.human, population=tuple(body.population))
     except PilotBusy as exc:

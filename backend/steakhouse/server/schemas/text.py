@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BeforeValidator
+from pydantic import AfterValidator, BeforeValidator, Field
 
 _LINE_BREAKS = frozenset("\t\n\r")
 # The C0 controls and DEL: what a JSON string or URL can carry that no keyboard types.
@@ -128,7 +128,13 @@ def _json_without_controls(value: dict[str, Any]) -> dict[str, Any]:
     return value
 
 
-Line = Annotated[str, BeforeValidator(_no_controls)]
-Multiline = Annotated[str, BeforeValidator(_no_controls_but_breaks)]
+# The rule also goes into the OpenAPI document (a pattern: schema only, the validators above give
+# the message), so a client — or schemathesis — knows what is accepted without trying.
+Line = Annotated[str, BeforeValidator(_no_controls), Field(json_schema_extra={"pattern": r"^[^\x00-\x1F\x7F]*$"})]
+Multiline = Annotated[
+    str,
+    BeforeValidator(_no_controls_but_breaks),
+    Field(json_schema_extra={"pattern": r"^[^\x00-\x08\x0B\x0C\x0E-\x1F\x7F]*$"}),
+]
 FreeText = Annotated[str, AfterValidator(escape_free_text)]
 JsonObject = Annotated[dict[str, Any], AfterValidator(_json_without_controls)]
